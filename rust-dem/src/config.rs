@@ -1,0 +1,525 @@
+//! Settings read from `constant/demProperties` (OpenFOAM dictionary syntax).
+//!
+//! Every sub-model is chosen by keyword and becomes an enum variant with named
+//! coefficients. Unknown keywords, unknown model names and physically
+//! impossible values are refused with the file, the keyword and what is allowed.
+
+use crate::Vec3;
+use crate::dict::Dict;
+use crate::error::{DemError, Result};
+use std::path::{Path, PathBuf};
+
+/// Top-level keywords of demProperties. `coupling` is shared with the solver.
+const TOP_KEYS: &[&str] = &[
+    "FoamFile", "particles", "walls", "contact", "timeStep", "periodic", "injection", "coupling",
+    "output", "threads",
+];
+
+/// Mechanical properties of the (monodisperse) particles.
+#[derive(Debug, Clone)]
+pub struct ParticleProps {
+    /// Diameter [m].
+    pub diameter: f64,
+    /// Density [kg/m^3].
+    pub density: f64,
+    /// Young's modulus [Pa].
+    pub youngs_modulus: f64,
+    /// Poisson's ratio [-].
+    pub poissons_ratio: f64,
+}
+
+impl ParticleProps {
+    /// Radius [m].
+    pub fn radius(&self) -> f64 {
+        0.5 * self.diameter
+    }
+    /// Mass [kg].
+    pub fn mass(&self) -> f64 {
+        self.density * self.volume()
+    }
+    /// Volume [m^3].
+    pub fn volume(&self) -> f64 {
+        std::f64::consts::PI / 6.0 * self.diameter.powi(3)
+    }
+    /// Shear modulus G = E / (2 (1 + nu)) [Pa].
+    pub fn shear_modulus(&self) -> f64 {
+        self.youngs_modulus / (2.0 * (1.0 + self.poissons_ratio))
+    }
+    /// Rayleigh time T_R = pi r sqrt(rho / G) / (0.1631 nu + 0.8766) [s]
+    /// (physics.md section 4).
+    pub fn rayleigh_time(&self) -> f64 {
+        std::f64::consts::PI * self.radius() * (self.density / self.shear_modulus()).sqrt()
+            / (0.1631 * self.poissons_ratio + 0.8766)
+    }
+}
+
+/// Wall material and which patches are walls.
+#[derive(Debug, Clone)]
+pub struct WallProps {
+    /// Mesh patches the particles collide with (default: every patch of type `wall`).
+    pub patches: Option<Vec<String>>,
+    /// Young's modulus of the wall [Pa] (glass by default).
+    pub youngs_modulus: f64,
+    /// Poisson's ratio of the wall [-].
+    pub poissons_ratio: f64,
+}
+
+/// Which radius enters the constant cohesion force F_C = 1.5 pi gamma R_c.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CohesionRadius {
+    /// R_c = R* (the JKR pull-off force).
+    Effective,
+    /// R_c = r_i (the paper's writing).
+    Particle,
+}
+
+/// Cohesion sub-model.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CohesionModel {
+    /// No cohesion.
+    None,
+    /// Constant force F_C = 1.5 pi gamma R_c while in contact (physics.md section 3).
+    Constant {
+        /// Work of cohesion between particles gamma_ice [J/m^2].
+        energy: f64,
+        /// Work of adhesion particle-wall gamma_wall [J/m^2].
+        wall_energy: f64,
+        /// Choice of R_c.
+        radius: CohesionRadius,
+    },
+}
+
+/// Contact laws (one sub-model per contact mode).
+#[derive(Debug, Clone)]
+pub struct ContactProps {
+    /// Normal coefficient of restitution e in (0, 1].
+    pub restitution: f64,
+    /// Particle-particle sliding friction coefficient [-].
+    pub friction: f64,
+    /// Particle-wall sliding friction coefficient [-].
+    pub wall_friction: f64,
+    /// Rolling resistance coefficient mu_r [-] (0 switches it off).
+    pub rolling_friction: f64,
+    /// Cohesion sub-model.
+    pub cohesion: CohesionModel,
+    /// Overlap, as a fraction of the radius, above which a warning is printed.
+    pub overlap_warning: f64,
+}
+
+/// How the DEM step is set.
+#[derive(Debug, Clone)]
+pub struct TimeStepProps {
+    /// DEM step as a fraction of the Rayleigh time (default 0.2).
+    pub rayleigh_fraction: f64,
+    /// A fixed DEM step [s]; must not exceed the stability limit.
+    pub delta_t: Option<f64>,
+}
+
+/// Velocity given to injected particles.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InjectionVelocity {
+    /// The fluid velocity of the cell the particle is placed in.
+    Fluid,
+    /// A fixed vector [m/s].
+    Fixed(Vec3),
+}
+
+/// Injection of particles through a patch at a constant rate.
+#[derive(Debug, Clone)]
+pub struct InjectionProps {
+    /// Patch the particles enter through.
+    pub patch: String,
+    /// Particles per second.
+    pub rate: f64,
+    /// Start and end of injection [s].
+    pub start_time: f64,
+    /// End of injection [s].
+    pub end_time: f64,
+    /// Initial velocity.
+    pub velocity: InjectionVelocity,
+    /// Random seed (positions are reproducible).
+    pub seed: u64,
+}
+
+/// How the particle volume is put into the cells.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum VoidFractionModel {
+    /// The whole volume in the cell of the centre.
+    Centre,
+    /// The volume divided among the cells that satellite points inside the
+    /// sphere fall in (equal volume per point).
+    Divided,
+}
+
+/// Fluid forces switched on, one flag per force (a force off costs nothing).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FluidForces {
+    /// Schiller-Naumann drag.
+    pub drag: bool,
+    /// Pressure-gradient force (carries buoyancy).
+    pub pressure_gradient: bool,
+    /// Saffman-Mei lift (Sommerfeld); needs curl(U) from the solver.
+    pub lift: bool,
+}
+
+/// Coupling settings read by the DEM (the solver reads its own keys of the same dictionary).
+#[derive(Debug, Clone)]
+pub struct CouplingProps {
+    /// Void fraction model.
+    pub void_fraction: VoidFractionModel,
+    /// Lower bound of the void fraction [-].
+    pub alpha_min: f64,
+    /// Forces.
+    pub forces: FluidForces,
+    /// Patches through which particles leave (and are removed).
+    pub outlet_patches: Vec<String>,
+}
+
+/// What is written at write times.
+#[derive(Debug, Clone)]
+pub struct OutputProps {
+    /// Write the particles as legacy VTK (`<time>/dem/particles.vtk`).
+    pub vtk: bool,
+}
+
+/// All settings of one DEM world.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// The file the settings came from (for messages).
+    pub source: PathBuf,
+    /// Particle properties.
+    pub particles: ParticleProps,
+    /// Wall properties.
+    pub walls: WallProps,
+    /// Contact laws.
+    pub contact: ContactProps,
+    /// DEM time step.
+    pub time_step: TimeStepProps,
+    /// Periodic axes (0 = x, 1 = y, 2 = z), bounds from the mesh.
+    pub periodic: [bool; 3],
+    /// Injection, if any.
+    pub injection: Option<InjectionProps>,
+    /// Coupling.
+    pub coupling: CouplingProps,
+    /// Output.
+    pub output: OutputProps,
+    /// Threads of the world's own pool (0: from RAYON_NUM_THREADS or the cores).
+    pub threads: usize,
+}
+
+fn positive(d: &Dict, key: &str, v: f64) -> Result<f64> {
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(DemError::Input(format!(
+            "{}, dictionary '{}': '{} {}' must be positive",
+            d.source(),
+            d.scope(),
+            key,
+            v
+        )))
+    }
+}
+
+fn in_range(d: &Dict, key: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<f64> {
+    if v >= lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(DemError::Input(format!(
+            "{}, dictionary '{}': '{} {}' is outside the allowed range {}",
+            d.source(),
+            d.scope(),
+            key,
+            v,
+            what
+        )))
+    }
+}
+
+fn poisson(d: &Dict, key: &str, v: f64) -> Result<f64> {
+    if v > -1.0 && v < 0.5 {
+        Ok(v)
+    } else {
+        Err(DemError::Input(format!(
+            "{}, dictionary '{}': '{} {}' is outside the allowed range (-1, 0.5)",
+            d.source(),
+            d.scope(),
+            key,
+            v
+        )))
+    }
+}
+
+impl Settings {
+    /// Read `constant/demProperties` of the case in `case_dir`.
+    pub fn read_case(case_dir: &Path) -> Result<Settings> {
+        Self::read_file(&case_dir.join("constant").join("demProperties"))
+    }
+
+    /// Read a settings file.
+    pub fn read_file(path: &Path) -> Result<Settings> {
+        let dict = Dict::read_file(path)?;
+        Self::from_dict(&dict, path)
+    }
+
+    /// Build the settings from a parsed dictionary.
+    pub fn from_dict(top: &Dict, path: &Path) -> Result<Settings> {
+        top.check_keys(TOP_KEYS)?;
+
+        let d = top.sub_dict("particles")?;
+        d.check_keys(&["diameter", "density", "youngsModulus", "poissonsRatio"])?;
+        let particles = ParticleProps {
+            diameter: positive(d, "diameter", d.scalar("diameter")?)?,
+            density: positive(d, "density", d.scalar("density")?)?,
+            youngs_modulus: positive(d, "youngsModulus", d.scalar("youngsModulus")?)?,
+            poissons_ratio: poisson(d, "poissonsRatio", d.scalar("poissonsRatio")?)?,
+        };
+
+        let walls = match top.sub_dict_opt("walls") {
+            Some(d) => {
+                d.check_keys(&["patches", "youngsModulus", "poissonsRatio"])?;
+                WallProps {
+                    patches: if d.contains("patches") { Some(d.words("patches")?) } else { None },
+                    youngs_modulus: positive(d, "youngsModulus", d.scalar_or("youngsModulus", 6.3e10)?)?,
+                    poissons_ratio: poisson(d, "poissonsRatio", d.scalar_or("poissonsRatio", 0.23)?)?,
+                }
+            }
+            None => WallProps { patches: None, youngs_modulus: 6.3e10, poissons_ratio: 0.23 },
+        };
+
+        let d = top.sub_dict("contact")?;
+        d.check_keys(&[
+            "normalModel", "restitution", "friction", "wallFriction", "rollingFriction",
+            "cohesionModel", "cohesionEnergy", "wallCohesionEnergy", "cohesionRadius",
+            "overlapWarning",
+        ])?;
+        d.selection_or("normalModel", &["hertz"], "hertz")?;
+        let friction = d.scalar("friction")?;
+        let cohesion = match d.selection_or("cohesionModel", &["none", "constant"], "none")?.as_str() {
+            "constant" => {
+                let energy = d.scalar("cohesionEnergy")?;
+                in_range(d, "cohesionEnergy", energy, 0.0, f64::MAX, "[0, inf)")?;
+                let wall_energy = d.scalar_or("wallCohesionEnergy", energy)?;
+                in_range(d, "wallCohesionEnergy", wall_energy, 0.0, f64::MAX, "[0, inf)")?;
+                let radius =
+                    match d.selection_or("cohesionRadius", &["effective", "particle"], "particle")?.as_str() {
+                        "effective" => CohesionRadius::Effective,
+                        _ => CohesionRadius::Particle,
+                    };
+                CohesionModel::Constant { energy, wall_energy, radius }
+            }
+            _ => CohesionModel::None,
+        };
+        let contact = ContactProps {
+            restitution: in_range(d, "restitution", d.scalar("restitution")?, 1e-6, 1.0, "(0, 1]")?,
+            friction: in_range(d, "friction", friction, 0.0, f64::MAX, "[0, inf)")?,
+            wall_friction: in_range(d, "wallFriction", d.scalar_or("wallFriction", friction)?, 0.0, f64::MAX, "[0, inf)")?,
+            rolling_friction: in_range(d, "rollingFriction", d.scalar_or("rollingFriction", 0.0)?, 0.0, f64::MAX, "[0, inf)")?,
+            cohesion,
+            overlap_warning: positive(d, "overlapWarning", d.scalar_or("overlapWarning", 0.5)?)?,
+        };
+
+        let time_step = match top.sub_dict_opt("timeStep") {
+            Some(d) => {
+                d.check_keys(&["rayleighFraction", "deltaT"])?;
+                TimeStepProps {
+                    rayleigh_fraction: in_range(d, "rayleighFraction", d.scalar_or("rayleighFraction", 0.2)?, 1e-6, 1.0, "(0, 1]")?,
+                    delta_t: if d.contains("deltaT") { Some(positive(d, "deltaT", d.scalar("deltaT")?)?) } else { None },
+                }
+            }
+            None => TimeStepProps { rayleigh_fraction: 0.2, delta_t: None },
+        };
+
+        let mut periodic = [false; 3];
+        if top.contains("periodic") {
+            for w in top.words("periodic")? {
+                match w.as_str() {
+                    "x" => periodic[0] = true,
+                    "y" => periodic[1] = true,
+                    "z" => periodic[2] = true,
+                    other => {
+                        return Err(DemError::Input(format!(
+                            "{}: keyword 'periodic' has unknown axis '{}'; allowed values: x, y, z",
+                            top.source(),
+                            other
+                        )));
+                    }
+                }
+            }
+        }
+
+        let injection = match top.sub_dict_opt("injection") {
+            Some(d) => {
+                d.check_keys(&["patch", "rate", "startTime", "endTime", "velocity", "seed"])?;
+                let velocity = match d.tokens("velocity") {
+                    Ok(_) if d.word("velocity").is_ok() => {
+                        d.selection("velocity", &["fluid"])?;
+                        InjectionVelocity::Fluid
+                    }
+                    Ok(_) => InjectionVelocity::Fixed(Vec3::from(d.vector("velocity")?)),
+                    Err(_) => InjectionVelocity::Fluid,
+                };
+                Some(InjectionProps {
+                    patch: d.word("patch")?,
+                    rate: in_range(d, "rate", d.scalar("rate")?, 0.0, f64::MAX, "[0, inf)")?,
+                    start_time: d.scalar_or("startTime", 0.0)?,
+                    end_time: d.scalar_or("endTime", f64::MAX)?,
+                    velocity,
+                    seed: d.label_or("seed", 1)?.unsigned_abs(),
+                })
+            }
+            None => None,
+        };
+
+        let coupling = match top.sub_dict_opt("coupling") {
+            Some(d) => {
+                // Keys read by the solver (demPimpleFoam) are accepted here too.
+                d.check_keys(&[
+                    "voidFractionModel", "alphaMin", "forces", "outletPatches", "ddtVoidfraction",
+                    "laminarSwitch", "library",
+                ])?;
+                let mut forces = FluidForces { drag: false, pressure_gradient: false, lift: false };
+                let allowed = ["drag", "pressureGradient", "lift"];
+                let names = if d.contains("forces") {
+                    d.words("forces")?
+                } else {
+                    vec!["drag".into(), "pressureGradient".into()]
+                };
+                for w in names {
+                    match w.as_str() {
+                        "drag" => forces.drag = true,
+                        "pressureGradient" => forces.pressure_gradient = true,
+                        "lift" => forces.lift = true,
+                        other => {
+                            return Err(DemError::Input(format!(
+                                "{}, dictionary 'coupling': keyword 'forces' has unknown force '{}'; allowed values: {}",
+                                d.source(),
+                                other,
+                                allowed.join(", ")
+                            )));
+                        }
+                    }
+                }
+                CouplingProps {
+                    void_fraction: match d.selection_or("voidFractionModel", &["divided", "centre"], "divided")?.as_str() {
+                        "centre" => VoidFractionModel::Centre,
+                        _ => VoidFractionModel::Divided,
+                    },
+                    alpha_min: in_range(d, "alphaMin", d.scalar_or("alphaMin", 0.3)?, 0.01, 1.0, "[0.01, 1]")?,
+                    forces,
+                    outlet_patches: if d.contains("outletPatches") { d.words("outletPatches")? } else { vec![] },
+                }
+            }
+            None => CouplingProps {
+                void_fraction: VoidFractionModel::Divided,
+                alpha_min: 0.3,
+                forces: FluidForces { drag: true, pressure_gradient: true, lift: false },
+                outlet_patches: vec![],
+            },
+        };
+
+        let output = match top.sub_dict_opt("output") {
+            Some(d) => {
+                d.check_keys(&["vtk"])?;
+                OutputProps { vtk: d.switch_or("vtk", true)? }
+            }
+            None => OutputProps { vtk: true },
+        };
+        let threads = top.label_or("threads", 0)?;
+        if threads < 0 {
+            return Err(DemError::Input(format!("{}: 'threads {}' must be 0 (automatic) or positive", top.source(), threads)));
+        }
+
+        Ok(Settings {
+            source: path.to_path_buf(),
+            particles,
+            walls,
+            contact,
+            time_step,
+            periodic,
+            injection,
+            coupling,
+            output,
+            threads: threads as usize,
+        })
+    }
+
+    /// The DEM step [s]: the set `deltaT`, or the Rayleigh fraction of the
+    /// Rayleigh time. A set step above the Rayleigh time is refused.
+    pub fn dem_time_step(&self) -> Result<f64> {
+        let tr = self.particles.rayleigh_time();
+        match self.time_step.delta_t {
+            Some(dt) if dt > tr => Err(DemError::Input(format!(
+                "{}, dictionary 'timeStep': deltaT {:e} s is above the stability limit, the Rayleigh time \
+                 {:e} s of these particles; use deltaT <= {:e} (20 % of it is the usual choice) or \
+                 remove deltaT to use rayleighFraction",
+                self.source.display(),
+                dt,
+                tr,
+                tr
+            ))),
+            Some(dt) => Ok(dt),
+            None => Ok(self.time_step.rayleigh_fraction * tr),
+        }
+    }
+}
+
+/// Read the gravitational acceleration from `constant/g` of an OpenFOAM case.
+pub fn read_gravity(case_dir: &Path) -> Result<Vec3> {
+    let path = case_dir.join("constant").join("g");
+    let d = Dict::read_file(&path)?;
+    Ok(Vec3::from(d.vector("value")?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Settings> {
+        let d = Dict::parse(text, "constant/demProperties")?;
+        Settings::from_dict(&d, Path::new("constant/demProperties"))
+    }
+
+    const GOOD: &str = "particles { diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }
+        contact { restitution 0.8; friction 0.1; }";
+
+    #[test]
+    fn rayleigh_time_of_the_papers_ice_is_about_106_us() {
+        let s = parse(GOOD).unwrap();
+        // physics.md section 4 quotes "about 106 us" for these properties.
+        let tr = s.particles.rayleigh_time();
+        assert!((tr - 106e-6).abs() < 1e-6, "T_R = {tr}");
+        assert!((s.dem_time_step().unwrap() - 0.2 * tr).abs() < 1e-15);
+    }
+
+    #[test]
+    fn step_above_the_stability_limit_is_refused_with_the_limit() {
+        let e = parse(&format!("{GOOD} timeStep {{ deltaT 2e-4; }}")).unwrap().dem_time_step().unwrap_err();
+        let m = e.to_string();
+        assert!(m.contains("stability limit") && m.contains("1.06"), "{m}");
+    }
+
+    #[test]
+    fn misspelled_keyword_names_file_and_allowed_keys() {
+        let e = parse(&GOOD.replace("density", "densty")).unwrap_err().to_string();
+        assert!(e.contains("constant/demProperties") && e.contains("densty") && e.contains("density"), "{e}");
+    }
+
+    #[test]
+    fn impossible_values_are_refused() {
+        for (from, to, key) in [
+            ("diameter 4e-4", "diameter -4e-4", "diameter"),
+            ("restitution 0.8", "restitution 1.5", "restitution"),
+            ("poissonsRatio 0.36", "poissonsRatio 0.5", "poissonsRatio"),
+        ] {
+            let e = parse(&GOOD.replace(from, to)).unwrap_err().to_string();
+            assert!(e.contains(key), "{e}");
+        }
+    }
+
+    #[test]
+    fn unknown_force_lists_the_valid_ones() {
+        let e = parse(&format!("{GOOD} coupling {{ forces (drag lifft); }}")).unwrap_err().to_string();
+        assert!(e.contains("lifft") && e.contains("pressureGradient"), "{e}");
+    }
+}

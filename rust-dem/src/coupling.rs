@@ -1,0 +1,166 @@
+//! Coupling fields returned to the fluid (physics.md section 5): the void
+//! fraction alpha, the implicit momentum coefficient Ksl, the averaged
+//! particle velocity Us and the explicit force, per cell.
+
+use crate::Vec3;
+use crate::config::VoidFractionModel;
+use crate::mesh::{FoamMesh, Location};
+use crate::neighbour::Periodicity;
+use crate::particles::Particles;
+
+/// Unit-sphere satellite points of equal volume: two shells at the radii
+/// that split the sphere into equal-volume halves' midpoints, 14 directions
+/// each (6 face and 8 corner directions of a cube), 28 points in all.
+pub fn satellite_points() -> Vec<Vec3> {
+    let mut dirs = Vec::with_capacity(14);
+    for a in 0..3 {
+        for s in [-1.0, 1.0] {
+            let mut d = Vec3::zeros();
+            d[a] = s;
+            dirs.push(d);
+        }
+    }
+    let c = 1.0 / 3f64.sqrt();
+    for sx in [-c, c] {
+        for sy in [-c, c] {
+            for sz in [-c, c] {
+                dirs.push(Vec3::new(sx, sy, sz));
+            }
+        }
+    }
+    let mut pts = Vec::with_capacity(28);
+    for shell in 0..2 {
+        // Shell k holds the volume between radii (k/2)^(1/3) and ((k+1)/2)^(1/3);
+        // the point sits at the radius that halves that volume.
+        let r = ((shell as f64 + 0.5) / 2.0).cbrt();
+        pts.extend(dirs.iter().map(|d| d * r));
+    }
+    pts
+}
+
+/// Per-cell sums over the DEM sub-steps of one CFD step.
+#[derive(Debug, Clone, Default)]
+pub struct ExchangeSums {
+    /// Sum over sub-steps and particles of beta [kg/s].
+    pub beta: Vec<f64>,
+    /// Sum of beta v [kg m/s^2].
+    pub beta_v: Vec<Vec3>,
+    /// Sum of explicit forces on particles [N].
+    pub explicit: Vec<Vec3>,
+    /// Number of sub-steps summed.
+    pub n_sub: usize,
+}
+
+impl ExchangeSums {
+    /// Zeroed sums for `n` cells.
+    pub fn reset(&mut self, n: usize) {
+        self.beta.clear();
+        self.beta.resize(n, 0.0);
+        self.beta_v.clear();
+        self.beta_v.resize(n, Vec3::zeros());
+        self.explicit.clear();
+        self.explicit.resize(n, Vec3::zeros());
+        self.n_sub = 0;
+    }
+}
+
+/// What was done with the particle volume when mapping it to cells.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct VolumeBalance {
+    /// Total particle volume [m^3].
+    pub particles: f64,
+    /// Volume in the void-fraction field, sum (1 - alpha) V_cell [m^3].
+    pub field: f64,
+    /// Volume that could not be placed under the bound alphaMin [m^3].
+    pub clipped: f64,
+}
+
+/// Solid volume per cell from the particle positions.
+pub fn solid_volume(
+    mesh: &FoamMesh,
+    p: &Particles,
+    model: VoidFractionModel,
+    per: &Periodicity,
+    satellites: &[Vec3],
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    out.resize(mesh.n_cells(), 0.0);
+    for i in 0..p.len() {
+        let vol = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
+        match model {
+            VoidFractionModel::Centre => out[p.cell[i]] += vol,
+            VoidFractionModel::Divided => {
+                let w = vol / satellites.len() as f64;
+                for s in satellites {
+                    let mut x = p.pos[i] + s * p.radius[i];
+                    per.wrap(&mut x);
+                    // A satellite beyond a wall stays with the centre's cell, so
+                    // the particle's whole volume is always in the field.
+                    let c = match mesh.walk(p.cell[i], &x) {
+                        Location::Cell(c) => c,
+                        Location::Outside { .. } => p.cell[i],
+                    };
+                    out[c] += w;
+                }
+            }
+        }
+    }
+}
+
+/// Void fraction alpha = 1 - V_s / V_cell, bounded below by `alpha_min`.
+/// Returns what was clipped so that it is reported, never dropped silently.
+pub fn void_fraction(mesh: &FoamMesh, solid: &[f64], alpha_min: f64, alpha: &mut [f64]) -> VolumeBalance {
+    let mut bal = VolumeBalance::default();
+    for c in 0..mesh.n_cells() {
+        let vc = mesh.cell_volumes[c];
+        let a = 1.0 - solid[c] / vc;
+        bal.particles += solid[c];
+        if a < alpha_min {
+            alpha[c] = alpha_min;
+            bal.clipped += (alpha_min - a) * vc;
+        } else {
+            alpha[c] = a;
+        }
+        bal.field += (1.0 - alpha[c]) * vc;
+    }
+    bal
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn satellites_have_zero_mean_and_the_sphere_inertia_roughly() {
+        let s = satellite_points();
+        assert_eq!(s.len(), 28);
+        let mean: Vec3 = s.iter().sum::<Vec3>() / 28.0;
+        assert!(mean.norm() < 1e-15);
+        // Mean r^2 of a uniform unit ball is 3/5; two shells approximate it to 5 %.
+        let r2 = s.iter().map(|p| p.norm_squared()).sum::<f64>() / 28.0;
+        assert!((r2 / 0.6 - 1.0).abs() < 0.05, "{r2}");
+    }
+
+    #[test]
+    fn divided_volume_is_conserved_across_cells_and_walls() {
+        let mesh = FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 2e-3, 1.2e-3), [4, 2, 1], ["patch", "patch", "wall", "wall", "empty", "empty"]);
+        let per = Periodicity { lo: Vec3::zeros(), len: Vec3::new(4e-3, 2e-3, 1.2e-3), axes: [false, false, true] };
+        let mut p = Particles::default();
+        // On a cell corner, against a wall, and across the periodic plane.
+        for (k, x) in [Vec3::new(1e-3, 1e-3, 6e-4), Vec3::new(2.5e-3, 2.1e-4, 6e-4), Vec3::new(3.5e-3, 1e-3, 1e-5)].iter().enumerate() {
+            let c = match mesh.locate(x, 0) { Location::Cell(c) => c, _ => unreachable!() };
+            p.push(k as u64, *x, Vec3::zeros(), 2e-4, 1.0, c);
+        }
+        let mut solid = Vec::new();
+        solid_volume(&mesh, &p, VoidFractionModel::Divided, &per, &satellite_points(), &mut solid);
+        let mut alpha = vec![0.0; mesh.n_cells()];
+        let bal = void_fraction(&mesh, &solid, 0.01, &mut alpha);
+        let v = p.total_volume();
+        assert!((bal.field - v).abs() < 1e-12 * v, "{bal:?} vs {v}");
+        assert_eq!(bal.clipped, 0.0);
+        // The corner particle is shared by four cells.
+        assert!(solid.iter().filter(|&&s| s > 0.0).count() >= 4);
+        assert!(alpha.iter().all(|&a| a > 0.0 && a <= 1.0));
+    }
+}

@@ -1,0 +1,512 @@
+//! The C ABI (header `include/rust_dem.h`, generated from this file by
+//! cbindgen and kept in agreement by a test).
+//!
+//! Conventions: an opaque handle with paired create/destroy; every fallible
+//! call returns an [`RdemStatus`] and leaves a message readable with
+//! [`rdem_last_error`] on the calling thread; null pointers are checked;
+//! panics are caught here and never unwind into C or C++; bulk data travels as
+//! flat `double` arrays with their lengths.
+
+use crate::error::DemError;
+use crate::io::{self, TimeSeries};
+use crate::mesh::{FoamMesh, Patch};
+use crate::world::{Exchange, World};
+use crate::Vec3;
+use std::cell::RefCell;
+use std::ffi::{CStr, CString, c_char};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
+
+/// Version of this ABI; a caller built against another header refuses to run.
+pub const RDEM_ABI_VERSION: u32 = 1;
+
+/// Status of a call.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RdemStatus {
+    /// Success.
+    RdemOk = 0,
+    /// A required pointer was null.
+    RdemNullPointer = 1,
+    /// Bad settings or input data; the message names the file and keyword.
+    RdemInvalidInput = 2,
+    /// The simulation failed (non-finite values, unstable step, ...).
+    RdemPhysicsError = 3,
+    /// Reading or writing a file failed.
+    RdemIoError = 4,
+    /// Call made in the wrong order.
+    RdemStateError = 5,
+    /// A bug in the library (a caught panic); the message says where.
+    RdemInternalError = 6,
+}
+
+/// Opaque DEM world.
+pub struct RdemWorld {
+    world: World,
+    series: Option<TimeSeries>,
+}
+
+/// The fluid mesh in OpenFOAM's polyMesh layout. Labels are 32-bit as in
+/// Debian's OpenFOAM (WM_LABEL_SIZE=32).
+#[repr(C)]
+pub struct RdemMesh {
+    /// Point coordinates, 3 per point [m].
+    pub points: *const f64,
+    /// Number of points.
+    pub n_points: usize,
+    /// Offsets into `face_points`, n_faces + 1 entries.
+    pub face_offsets: *const i32,
+    /// Point labels of all faces, concatenated.
+    pub face_points: *const i32,
+    /// Number of faces (internal and boundary).
+    pub n_faces: usize,
+    /// Owner cell of each face (n_faces entries).
+    pub owner: *const i32,
+    /// Neighbour cell of each internal face (n_internal_faces entries).
+    pub neighbour: *const i32,
+    /// Number of internal faces.
+    pub n_internal_faces: usize,
+    /// Cell centres, 3 per cell [m].
+    pub cell_centres: *const f64,
+    /// Cell volumes [m^3].
+    pub cell_volumes: *const f64,
+    /// Number of cells.
+    pub n_cells: usize,
+}
+
+/// One boundary patch.
+#[repr(C)]
+pub struct RdemPatch {
+    /// Patch name (NUL-terminated).
+    pub name: *const c_char,
+    /// OpenFOAM patch type, e.g. "wall", "patch", "empty" (NUL-terminated).
+    pub patch_type: *const c_char,
+    /// First face.
+    pub start: usize,
+    /// Number of faces.
+    pub size: usize,
+}
+
+/// Cell-centred fluid fields of one CFD step.
+#[repr(C)]
+pub struct RdemFluid {
+    /// Fluid velocity U, 3 per cell [m/s].
+    pub u: *const f64,
+    /// grad(p) of the kinematic pressure without its hydrostatic part, 3 per cell [m/s^2].
+    pub grad_p: *const f64,
+    /// curl(U), 3 per cell [1/s]; may be null when lift is off.
+    pub curl_u: *const f64,
+    /// Number of cells.
+    pub n_cells: usize,
+    /// Fluid density [kg/m^3].
+    pub rho: f64,
+    /// Kinematic viscosity [m^2/s].
+    pub nu: f64,
+}
+
+/// Coupling fields filled by [`rdem_world_exchange`] (arrays owned by the caller).
+#[repr(C)]
+pub struct RdemExchange {
+    /// Void fraction, 1 per cell [-].
+    pub voidfraction: *mut f64,
+    /// Implicit momentum coefficient Ksl, 1 per cell [kg/(m^3 s)].
+    pub ksl: *mut f64,
+    /// Particle velocity average Us, 3 per cell [m/s].
+    pub us: *mut f64,
+    /// Explicit force on the particles per volume, 3 per cell [N/m^3]; the
+    /// fluid receives minus this.
+    pub f_explicit: *mut f64,
+    /// Number of cells.
+    pub n_cells: usize,
+}
+
+/// Figures of the last step.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RdemStats {
+    /// DEM time [s].
+    pub time: f64,
+    /// Particles in the domain.
+    pub n_particles: u64,
+    /// Particles injected so far.
+    pub n_injected: u64,
+    /// Particles removed through outlets so far.
+    pub n_removed: u64,
+    /// Particles lost through walls so far (should be 0).
+    pub n_lost: u64,
+    /// Active contacts.
+    pub n_contacts: u64,
+    /// DEM sub-steps in the last CFD step.
+    pub n_substeps: u64,
+    /// DEM step limit [s].
+    pub dem_dt: f64,
+    /// Kinetic energy of the particles [J].
+    pub kinetic_energy: f64,
+    /// Largest overlap divided by the radius in the last step [-].
+    pub max_overlap_ratio: f64,
+    /// Total particle volume [m^3].
+    pub particle_volume: f64,
+    /// Particle volume found in the void-fraction field [m^3].
+    pub field_volume: f64,
+    /// Volume not placed because of the alphaMin bound [m^3].
+    pub clipped_volume: f64,
+}
+
+thread_local! {
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+fn set_error(msg: &str) {
+    let c = CString::new(msg.replace('\0', " ")).unwrap_or_default();
+    LAST_ERROR.with(|e| *e.borrow_mut() = c);
+}
+
+fn status_of(e: &DemError) -> RdemStatus {
+    match e {
+        DemError::Input(_) => RdemStatus::RdemInvalidInput,
+        DemError::Physics(_) => RdemStatus::RdemPhysicsError,
+        DemError::Io(_) => RdemStatus::RdemIoError,
+        DemError::State(_) => RdemStatus::RdemStateError,
+    }
+}
+
+/// Run `f`, turning errors and panics into a status and a message.
+fn guard(f: impl FnOnce() -> Result<(), DemError>) -> RdemStatus {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(())) => {
+            set_error("");
+            RdemStatus::RdemOk
+        }
+        Ok(Err(e)) => {
+            set_error(e.message());
+            status_of(&e)
+        }
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            set_error(&format!("internal error in rust-dem (please report): {what}"));
+            RdemStatus::RdemInternalError
+        }
+    }
+}
+
+fn null(what: &str) -> DemError {
+    DemError::Input(format!("null pointer passed for {what}"))
+}
+
+/// # Safety
+/// `p` must be null or a NUL-terminated string.
+unsafe fn str_arg<'a>(p: *const c_char, what: &str) -> Result<&'a str, DemError> {
+    if p.is_null() {
+        return Err(null(what));
+    }
+    // SAFETY: non-null and NUL-terminated by the caller's contract.
+    unsafe { CStr::from_ptr(p) }.to_str().map_err(|_| DemError::Input(format!("{what} is not valid UTF-8")))
+}
+
+/// # Safety
+/// `p` must be null or point to `n` readable values.
+unsafe fn slice_arg<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], DemError> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        return Err(null(what));
+    }
+    // SAFETY: non-null, and the caller guarantees n readable elements.
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+/// # Safety
+/// `p` must be null or point to `n` writable values not aliased elsewhere.
+unsafe fn slice_mut_arg<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], DemError> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if p.is_null() {
+        return Err(null(what));
+    }
+    // SAFETY: non-null, writable and unaliased by the caller's contract.
+    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+fn labels(v: &[i32], what: &str) -> Result<Vec<usize>, DemError> {
+    v.iter()
+        .map(|&l| usize::try_from(l).map_err(|_| DemError::Input(format!("negative label {l} in {what}"))))
+        .collect()
+}
+
+fn vectors(v: &[f64]) -> Vec<Vec3> {
+    v.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect()
+}
+
+/// The ABI version of the loaded library ([`RDEM_ABI_VERSION`]).
+#[unsafe(no_mangle)]
+pub extern "C" fn rdem_abi_version() -> u32 {
+    RDEM_ABI_VERSION
+}
+
+/// The message of the last failed call on this thread ("" after a success).
+/// The pointer stays valid until the next call on this thread.
+#[unsafe(no_mangle)]
+pub extern "C" fn rdem_last_error() -> *const c_char {
+    LAST_ERROR.with(|e| e.borrow().as_ptr())
+}
+
+/// Create a world for the OpenFOAM case in `case_dir`: reads
+/// `constant/demProperties` and `constant/g`. On success `*out` holds the
+/// handle, to be released with [`rdem_world_destroy`].
+///
+/// # Safety
+/// `case_dir` must be a NUL-terminated string and `out` a valid pointer.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_create(case_dir: *const c_char, out: *mut *mut RdemWorld) -> RdemStatus {
+    guard(|| {
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        // SAFETY: checked non-null; the caller passes a valid pointer.
+        unsafe { *out = std::ptr::null_mut() };
+        // SAFETY: the caller passes a NUL-terminated string or null.
+        let dir = unsafe { str_arg(case_dir, "case_dir") }?;
+        let world = World::from_case(Path::new(dir))?;
+        let handle = Box::new(RdemWorld { world, series: None });
+        // SAFETY: checked non-null above.
+        unsafe { *out = Box::into_raw(handle) };
+        Ok(())
+    })
+}
+
+/// Release a world (null is ignored).
+///
+/// # Safety
+/// `world` must come from [`rdem_world_create`] and not be used afterwards.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_destroy(world: *mut RdemWorld) {
+    if !world.is_null() {
+        // SAFETY: created by Box::into_raw in rdem_world_create, released once.
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(world) })));
+    }
+}
+
+/// # Safety
+/// `w` must be null or a live handle.
+unsafe fn world_mut<'a>(w: *mut RdemWorld) -> Result<&'a mut RdemWorld, DemError> {
+    // SAFETY: the caller passes a live handle or null.
+    unsafe { w.as_mut() }.ok_or_else(|| null("world"))
+}
+
+/// Hand over the fluid mesh and its boundary patches. The DEM builds its cell
+/// locator and its wall triangles (from the wall patches) from them.
+///
+/// # Safety
+/// Every pointer in `mesh` must hold the counts it states; `patches` must hold
+/// `n_patches` entries.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_set_mesh(
+    world: *mut RdemWorld,
+    mesh: *const RdemMesh,
+    patches: *const RdemPatch,
+    n_patches: usize,
+) -> RdemStatus {
+    guard(|| {
+        // SAFETY: contract of this function.
+        let w = unsafe { world_mut(world) }?;
+        // SAFETY: contract of this function.
+        let m = unsafe { mesh.as_ref() }.ok_or_else(|| null("mesh"))?;
+        // SAFETY: counts from the caller's struct, as documented.
+        let (points, offsets, owner, neighbour, centres, volumes) = unsafe {
+            (
+                slice_arg(m.points, 3 * m.n_points, "mesh.points")?,
+                slice_arg(m.face_offsets, m.n_faces + 1, "mesh.face_offsets")?,
+                slice_arg(m.owner, m.n_faces, "mesh.owner")?,
+                slice_arg(m.neighbour, m.n_internal_faces, "mesh.neighbour")?,
+                slice_arg(m.cell_centres, 3 * m.n_cells, "mesh.cell_centres")?,
+                slice_arg(m.cell_volumes, m.n_cells, "mesh.cell_volumes")?,
+            )
+        };
+        let offsets = labels(offsets, "mesh.face_offsets")?;
+        let n_fp = offsets.last().copied().unwrap_or(0);
+        // SAFETY: the offsets state how many face points there are.
+        let face_points = labels(unsafe { slice_arg(m.face_points, n_fp, "mesh.face_points")? }, "mesh.face_points")?;
+        // SAFETY: contract of this function.
+        let ps = unsafe { slice_arg(patches, n_patches, "patches")? };
+        let mut list = Vec::with_capacity(ps.len());
+        for p in ps {
+            list.push(Patch {
+                // SAFETY: NUL-terminated strings by contract.
+                name: unsafe { str_arg(p.name, "patch name") }?.to_string(),
+                // SAFETY: as above.
+                kind: unsafe { str_arg(p.patch_type, "patch type") }?.to_string(),
+                start: p.start,
+                size: p.size,
+            });
+        }
+        let mesh = FoamMesh::new(
+            vectors(points),
+            offsets,
+            face_points,
+            labels(owner, "mesh.owner")?,
+            labels(neighbour, "mesh.neighbour")?,
+            list,
+            vectors(centres),
+            volumes.to_vec(),
+        )?;
+        w.world.set_mesh(mesh)
+    })
+}
+
+/// 1 when the settings need curl(U) (lift on), else 0 (also for null).
+///
+/// # Safety
+/// `world` must be null or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_needs_curl(world: *const RdemWorld) -> i32 {
+    // SAFETY: the caller passes a live handle or null.
+    match unsafe { world.as_ref() } {
+        Some(w) => w.world.needs_curl() as i32,
+        None => 0,
+    }
+}
+
+/// Set the DEM time (start of the run or after a restart) [s].
+///
+/// # Safety
+/// `world` must be a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_set_time(world: *mut RdemWorld, time: f64) -> RdemStatus {
+    guard(|| {
+        // SAFETY: contract of this function.
+        let w = unsafe { world_mut(world) }?;
+        if !time.is_finite() {
+            return Err(DemError::Input(format!("time {time} is not finite")));
+        }
+        w.world.time = time;
+        Ok(())
+    })
+}
+
+/// Advance the particles by one CFD step `dt` [s] in the given fluid, in
+/// sub-steps no longer than the DEM step. Appends a line to the time series.
+///
+/// # Safety
+/// `fluid` must point to a valid struct whose arrays hold `n_cells` vectors.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_evolve(world: *mut RdemWorld, fluid: *const RdemFluid, dt: f64) -> RdemStatus {
+    guard(|| {
+        // SAFETY: contract of this function.
+        let w = unsafe { world_mut(world) }?;
+        // SAFETY: as above.
+        let f = unsafe { fluid.as_ref() }.ok_or_else(|| null("fluid"))?;
+        let n = 3 * f.n_cells;
+        // SAFETY: the arrays hold n_cells vectors by contract; curl may be null.
+        let (u, gp, curl) = unsafe {
+            (
+                slice_arg(f.u, n, "fluid.u")?,
+                slice_arg(f.grad_p, n, "fluid.grad_p")?,
+                if f.curl_u.is_null() { None } else { Some(slice_arg(f.curl_u, n, "fluid.curl_u")?) },
+            )
+        };
+        w.world.set_fluid(u, gp, curl, f.rho, f.nu)?;
+        w.world.evolve(dt)?;
+        if w.series.is_none() {
+            let start = format!("{}", w.world.time - dt);
+            w.series = Some(TimeSeries::open(&w.world.case_dir, &start)?);
+        }
+        if let Some(s) = w.series.as_mut() {
+            s.append(&w.world)?;
+        }
+        Ok(())
+    })
+}
+
+/// Fill the coupling fields of the last step.
+///
+/// # Safety
+/// The arrays in `out` must hold `n_cells` scalars or vectors as documented.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_exchange(world: *const RdemWorld, out: *const RdemExchange) -> RdemStatus {
+    guard(|| {
+        // SAFETY: the caller passes a live handle.
+        let w = unsafe { world.as_ref() }.ok_or_else(|| null("world"))?;
+        // SAFETY: as above.
+        let o = unsafe { out.as_ref() }.ok_or_else(|| null("out"))?;
+        let n = o.n_cells;
+        // SAFETY: caller-owned arrays of the documented sizes, not aliased.
+        let ex = unsafe {
+            Exchange {
+                voidfraction: slice_mut_arg(o.voidfraction, n, "out.voidfraction")?,
+                ksl: slice_mut_arg(o.ksl, n, "out.ksl")?,
+                us: slice_mut_arg(o.us, 3 * n, "out.us")?,
+                f_explicit: slice_mut_arg(o.f_explicit, 3 * n, "out.f_explicit")?,
+            }
+        };
+        w.world.exchange(ex)
+    })
+}
+
+/// Write the restart state and the particles into `dir` (the solver passes
+/// `<case>/<time>/dem` at OpenFOAM's write times).
+///
+/// # Safety
+/// `dir` must be a NUL-terminated string.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_write(world: *const RdemWorld, dir: *const c_char) -> RdemStatus {
+    guard(|| {
+        // SAFETY: the caller passes a live handle.
+        let w = unsafe { world.as_ref() }.ok_or_else(|| null("world"))?;
+        // SAFETY: NUL-terminated by contract.
+        let d = unsafe { str_arg(dir, "dir") }?;
+        io::write_state(&w.world, Path::new(d))
+    })
+}
+
+/// Read the state written by [`rdem_world_write`] from `dir` (restart).
+/// Call after [`rdem_world_set_mesh`].
+///
+/// # Safety
+/// `dir` must be a NUL-terminated string.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_read(world: *mut RdemWorld, dir: *const c_char) -> RdemStatus {
+    guard(|| {
+        // SAFETY: contract of this function.
+        let w = unsafe { world_mut(world) }?;
+        // SAFETY: NUL-terminated by contract.
+        let d = unsafe { str_arg(dir, "dir") }?;
+        io::read_state(&mut w.world, Path::new(d))
+    })
+}
+
+/// Figures of the last step.
+///
+/// # Safety
+/// `out` must be a valid pointer.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_stats(world: *const RdemWorld, out: *mut RdemStats) -> RdemStatus {
+    guard(|| {
+        // SAFETY: the caller passes a live handle.
+        let w = unsafe { world.as_ref() }.ok_or_else(|| null("world"))?;
+        // SAFETY: as above.
+        let o = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
+        let (wd, s) = (&w.world, &w.world.stats);
+        *o = RdemStats {
+            time: wd.time,
+            n_particles: wd.particles.len() as u64,
+            n_injected: s.injected,
+            n_removed: s.removed,
+            n_lost: s.lost,
+            n_contacts: s.contacts as u64,
+            n_substeps: s.substeps as u64,
+            dem_dt: wd.dem_dt,
+            kinetic_energy: wd.particles.kinetic_energy(),
+            max_overlap_ratio: s.max_overlap_ratio,
+            particle_volume: s.volume.particles,
+            field_volume: s.volume.field,
+            clipped_volume: s.volume.clipped,
+        };
+        Ok(())
+    })
+}

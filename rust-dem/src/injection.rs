@@ -1,0 +1,143 @@
+//! Insertion of particles through a patch at a set rate, without overlaps.
+
+use crate::Vec3;
+use crate::config::{InjectionProps, InjectionVelocity};
+use crate::error::{DemError, Result};
+use crate::mesh::{FoamMesh, Location};
+use crate::neighbour::Periodicity;
+use crate::particles::Particles;
+use crate::rng::SplitMix64;
+use crate::walls::Walls;
+use serde::{Deserialize, Serialize};
+
+/// Restartable state of an injector.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct InjectorState {
+    /// Particles owed but not yet placed (fractional part of rate * time plus deferred ones).
+    pub owed: f64,
+    /// Random generator.
+    pub rng: SplitMix64,
+    /// Particles placed so far.
+    pub injected: u64,
+    /// Insertions deferred to a later step for lack of room.
+    pub deferred: u64,
+}
+
+/// Injector for one patch (planar, axis-aligned or not).
+#[derive(Debug, Clone)]
+pub struct Injector {
+    props: InjectionProps,
+    /// Centre of the patch, inward unit normal, and two in-plane axes with half-extents.
+    centre: Vec3,
+    inward: Vec3,
+    axes: [(Vec3, f64); 2],
+    /// Restartable state.
+    pub state: InjectorState,
+}
+
+impl Injector {
+    /// Set up on the named patch of `mesh`.
+    pub fn new(props: &InjectionProps, mesh: &FoamMesh, source: &str) -> Result<Injector> {
+        let Some(pi) = mesh.patch_index(&props.patch) else {
+            let have: Vec<&str> = mesh.patches.iter().map(|p| p.name.as_str()).collect();
+            return Err(DemError::Input(format!(
+                "{source}, dictionary 'injection': patch '{}' is not in the mesh; the mesh has patches: {}",
+                props.patch,
+                have.join(", ")
+            )));
+        };
+        let p = &mesh.patches[pi];
+        if p.size == 0 {
+            return Err(DemError::Input(format!("{source}: injection patch '{}' has no faces", p.name)));
+        }
+        let faces = p.start..p.start + p.size;
+        let inward = -faces.clone().map(|f| mesh.face_normals[f]).sum::<Vec3>().normalize();
+        let pts: Vec<Vec3> = faces.flat_map(|f| mesh.face(f).collect::<Vec<_>>()).collect();
+        let centre = pts.iter().sum::<Vec3>() / pts.len() as f64;
+        // In-plane axes: the two coordinate axes most orthogonal to the normal.
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&a, &b| inward[a].abs().partial_cmp(&inward[b].abs()).unwrap());
+        let mut axes = [(Vec3::zeros(), 0.0); 2];
+        for (k, &a) in order[..2].iter().enumerate() {
+            let mut e = Vec3::zeros();
+            e[a] = 1.0;
+            let e = (e - inward * inward.dot(&e)).normalize();
+            let half = pts.iter().map(|q| (q - centre).dot(&e).abs()).fold(0.0, f64::max);
+            axes[k] = (e, half);
+        }
+        Ok(Injector {
+            props: props.clone(),
+            centre,
+            inward,
+            axes,
+            state: InjectorState { owed: 0.0, rng: SplitMix64::new(props.seed), injected: 0, deferred: 0 },
+        })
+    }
+
+    /// Insert the particles due over (t, t + dt]. `fluid_u` gives the fluid
+    /// velocity of a cell; `next_id` is advanced for each new particle.
+    #[allow(clippy::too_many_arguments)]
+    pub fn inject(
+        &mut self,
+        t: f64,
+        dt: f64,
+        p: &mut Particles,
+        mesh: &FoamMesh,
+        walls: &Walls,
+        per: &Periodicity,
+        (radius, mass): (f64, f64),
+        fluid_u: &dyn Fn(usize) -> Vec3,
+        next_id: &mut u64,
+    ) -> usize {
+        let (t0, t1) = (t.max(self.props.start_time), (t + dt).min(self.props.end_time));
+        if t1 > t0 {
+            self.state.owed += self.props.rate * (t1 - t0);
+        }
+        let mut placed = 0;
+        while self.state.owed >= 1.0 {
+            match self.try_place(p, mesh, walls, per, radius) {
+                Some((x, c)) => {
+                    let v = match &self.props.velocity {
+                        InjectionVelocity::Fluid => fluid_u(c),
+                        InjectionVelocity::Fixed(v) => *v,
+                    };
+                    p.push(*next_id, x, v, radius, mass, c);
+                    *next_id += 1;
+                    self.state.owed -= 1.0;
+                    self.state.injected += 1;
+                    placed += 1;
+                }
+                None => {
+                    // No room now: keep what is owed for the next step.
+                    self.state.deferred += 1;
+                    break;
+                }
+            }
+        }
+        placed
+    }
+
+    fn try_place(&mut self, p: &Particles, mesh: &FoamMesh, walls: &Walls, per: &Periodicity, r: f64) -> Option<(Vec3, usize)> {
+        for _ in 0..50 {
+            let mut x = self.centre + self.inward * (1.05 * r);
+            for (e, half) in &self.axes {
+                let h = (half - 1.05 * r).max(0.0);
+                x += e * self.state.rng.range(-h, h);
+            }
+            per.wrap(&mut x);
+            let c = match mesh.search(&x) {
+                Some(c) => c,
+                None => match mesh.locate(&x, 0) {
+                    Location::Cell(c) => c,
+                    Location::Outside { .. } => continue,
+                },
+            };
+            let clear_of_particles = (0..p.len()).all(|j| per.separation(&x, &p.pos[j]).norm() >= r + p.radius[j]);
+            let clear_of_walls = walls.candidates(&x).iter().all(|&k| (x - walls.triangles[k].closest_point(&x)).norm() >= r);
+            if clear_of_particles && clear_of_walls {
+                return Some((x, c));
+            }
+        }
+        None
+    }
+}

@@ -1,0 +1,155 @@
+//! Files: the restart state and the particles as VTK in each written time
+//! directory (`<time>/dem/`), and the DEM time series under `postProcessing/dem/`.
+
+use crate::Vec3;
+use crate::error::{DemError, Result};
+use crate::injection::InjectorState;
+use crate::particles::Particles;
+use crate::world::{Stats, World};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::fs;
+use std::io::Write as _;
+use std::path::Path;
+
+/// Everything needed to continue a run exactly.
+#[derive(Serialize, Deserialize)]
+struct State {
+    format: String,
+    time: f64,
+    next_id: u64,
+    particles: Particles,
+    history: Vec<(u64, u64, Vec3)>,
+    injector: Option<InjectorState>,
+    stats: Stats,
+}
+
+const FORMAT: &str = "rust-dem state 1";
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> DemError {
+    DemError::Io(format!("{}: {e}", path.display()))
+}
+
+/// Write the state (and the VTK particles when switched on) into `dir`
+/// (normally `<case>/<time>/dem`). Written to a temporary name first, so that
+/// a crash while writing never leaves a half-written state behind.
+pub fn write_state(world: &World, dir: &Path) -> Result<()> {
+    fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    let mut history: Vec<(u64, u64, Vec3)> = world.history.iter().map(|(k, v)| (k.0, k.1, *v)).collect();
+    history.sort_by_key(|h| (h.0, h.1));
+    let state = State {
+        format: FORMAT.into(),
+        time: world.time,
+        next_id: world.next_id,
+        particles: world.particles.clone(),
+        history,
+        injector: world.injector.as_ref().map(|i| i.state.clone()),
+        stats: world.stats.clone(),
+    };
+    let path = dir.join("state.json");
+    let tmp = dir.join("state.json.tmp");
+    let text = serde_json::to_string(&state).map_err(|e| io_err(&path, e))?;
+    fs::write(&tmp, text).map_err(|e| io_err(&tmp, e))?;
+    fs::rename(&tmp, &path).map_err(|e| io_err(&path, e))?;
+    if world.settings.output.vtk {
+        write_vtk(&world.particles, &dir.join("particles.vtk"))?;
+    }
+    Ok(())
+}
+
+/// Read a state written by [`write_state`] from `dir` into `world`.
+pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
+    let path = dir.join("state.json");
+    let text = fs::read_to_string(&path).map_err(|e| io_err(&path, e))?;
+    let s: State = serde_json::from_str(&text).map_err(|e| io_err(&path, format!("not a valid DEM state: {e}")))?;
+    if s.format != FORMAT {
+        return Err(io_err(&path, format!("format '{}' is not '{FORMAT}'", s.format)));
+    }
+    world.time = s.time;
+    world.next_id = s.next_id;
+    world.particles = s.particles;
+    world.history = s.history.into_iter().map(|(a, b, v)| ((a, b), v)).collect();
+    world.stats = s.stats;
+    match (world.injector.as_mut(), s.injector) {
+        (Some(inj), Some(st)) => inj.state = st,
+        (Some(_), None) => {}
+        (None, _) => {}
+    }
+    Ok(())
+}
+
+/// The particles as a legacy-VTK point cloud (ParaView and meshio read it):
+/// points, `id`, `diameter`, `velocity`, `omega`.
+pub fn write_vtk(p: &Particles, path: &Path) -> Result<()> {
+    let n = p.len();
+    let mut s = String::with_capacity(64 * n + 256);
+    s.push_str("# vtk DataFile Version 3.0\nrust-dem particles\nASCII\nDATASET POLYDATA\n");
+    let _ = writeln!(s, "POINTS {n} double");
+    for x in &p.pos {
+        let _ = writeln!(s, "{:e} {:e} {:e}", x.x, x.y, x.z);
+    }
+    let _ = writeln!(s, "VERTICES {n} {}", 2 * n);
+    for i in 0..n {
+        let _ = writeln!(s, "1 {i}");
+    }
+    let _ = writeln!(s, "POINT_DATA {n}");
+    s.push_str("SCALARS id double 1\nLOOKUP_TABLE default\n");
+    for id in &p.id {
+        let _ = writeln!(s, "{id}");
+    }
+    s.push_str("SCALARS diameter double 1\nLOOKUP_TABLE default\n");
+    for r in &p.radius {
+        let _ = writeln!(s, "{:e}", 2.0 * r);
+    }
+    for (name, v) in [("velocity", &p.vel), ("omega", &p.omega)] {
+        let _ = writeln!(s, "VECTORS {name} double");
+        for x in v.iter() {
+            let _ = writeln!(s, "{:e} {:e} {:e}", x.x, x.y, x.z);
+        }
+    }
+    fs::write(path, s).map_err(|e| io_err(path, e))
+}
+
+/// Appends one line per CFD step to `postProcessing/dem/<start>/dem.dat`.
+pub struct TimeSeries {
+    file: fs::File,
+}
+
+impl TimeSeries {
+    /// Open (create) the series for a run starting at `start_name` (the
+    /// OpenFOAM name of the start time, as function objects use it).
+    pub fn open(case_dir: &Path, start_name: &str) -> Result<TimeSeries> {
+        let dir = case_dir.join("postProcessing").join("dem").join(start_name);
+        fs::create_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
+        let path = dir.join("dem.dat");
+        let mut file = fs::File::create(&path).map_err(|e| io_err(&path, e))?;
+        writeln!(
+            file,
+            "# rust-dem time series\n# Time\tparticles\tinjected\tremoved\tlost\tcontacts\tkineticEnergy[J]\tmaxOverlapByRadius\tparticleVolume[m3]\tfieldVolume[m3]\tclippedVolume[m3]\tsubSteps"
+        )
+        .map_err(|e| io_err(&path, e))?;
+        Ok(TimeSeries { file })
+    }
+
+    /// Append the current figures of `world`.
+    pub fn append(&mut self, world: &World) -> Result<()> {
+        let s = &world.stats;
+        writeln!(
+            self.file,
+            "{:.9e}\t{}\t{}\t{}\t{}\t{}\t{:.6e}\t{:.4}\t{:.9e}\t{:.9e}\t{:.3e}\t{}",
+            world.time,
+            world.particles.len(),
+            s.injected,
+            s.removed,
+            s.lost,
+            s.contacts,
+            world.particles.kinetic_energy(),
+            s.max_overlap_ratio,
+            s.volume.particles,
+            s.volume.field,
+            s.volume.clipped,
+            s.substeps
+        )
+        .map_err(|e| DemError::Io(format!("postProcessing/dem: {e}")))
+    }
+}

@@ -1,0 +1,91 @@
+//! Particle state, stored as a structure of arrays.
+
+use crate::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// All particles of a world. Index `i` refers to the same particle in every
+/// array; `id` is the stable identity (kept across removal and re-sorting).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Particles {
+    /// Stable ids.
+    pub id: Vec<u64>,
+    /// Centre positions [m].
+    pub pos: Vec<Vec3>,
+    /// Velocities [m/s].
+    pub vel: Vec<Vec3>,
+    /// Angular velocities [rad/s].
+    pub omega: Vec<Vec3>,
+    /// Radii [m].
+    pub radius: Vec<f64>,
+    /// Masses [kg].
+    pub mass: Vec<f64>,
+    /// Total force of the last evaluation [N] (kept for the next half kick).
+    pub force: Vec<Vec3>,
+    /// Total torque of the last evaluation [N m].
+    pub torque: Vec<Vec3>,
+    /// Mesh cell holding the centre.
+    pub cell: Vec<usize>,
+}
+
+impl Particles {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+
+    /// Append one particle at rest in force.
+    pub fn push(&mut self, id: u64, pos: Vec3, vel: Vec3, radius: f64, mass: f64, cell: usize) {
+        self.id.push(id);
+        self.pos.push(pos);
+        self.vel.push(vel);
+        self.omega.push(Vec3::zeros());
+        self.radius.push(radius);
+        self.mass.push(mass);
+        self.force.push(Vec3::zeros());
+        self.torque.push(Vec3::zeros());
+        self.cell.push(cell);
+    }
+
+    /// Remove the particles whose flag is set, keeping the order of the rest.
+    pub fn retain(&mut self, remove: &[bool]) {
+        fn keep<T: Clone>(v: &mut Vec<T>, remove: &[bool]) {
+            let mut k = 0;
+            v.retain(|_| {
+                let r = !remove[k];
+                k += 1;
+                r
+            });
+        }
+        keep(&mut self.id, remove);
+        keep(&mut self.pos, remove);
+        keep(&mut self.vel, remove);
+        keep(&mut self.omega, remove);
+        keep(&mut self.radius, remove);
+        keep(&mut self.mass, remove);
+        keep(&mut self.force, remove);
+        keep(&mut self.torque, remove);
+        keep(&mut self.cell, remove);
+    }
+
+    /// Moment of inertia of particle `i`, solid sphere: I = 2/5 m r^2 [kg m^2].
+    pub fn inertia(&self, i: usize) -> f64 {
+        0.4 * self.mass[i] * self.radius[i] * self.radius[i]
+    }
+
+    /// Total kinetic energy, translation and rotation [J].
+    pub fn kinetic_energy(&self) -> f64 {
+        (0..self.len())
+            .map(|i| 0.5 * self.mass[i] * self.vel[i].norm_squared() + 0.5 * self.inertia(i) * self.omega[i].norm_squared())
+            .sum()
+    }
+
+    /// Total volume [m^3].
+    pub fn total_volume(&self) -> f64 {
+        self.radius.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)).sum()
+    }
+}

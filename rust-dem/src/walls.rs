@@ -1,0 +1,179 @@
+//! Walls as triangles, built from the wall patches of the fluid mesh so that
+//! `blockMeshDict` is the one geometry source for fluid and particles.
+
+use crate::Vec3;
+use crate::error::{DemError, Result};
+use crate::mesh::FoamMesh;
+
+/// One wall triangle.
+#[derive(Debug, Clone)]
+pub struct Triangle {
+    /// Corners [m].
+    pub a: Vec3,
+    /// Second corner [m].
+    pub b: Vec3,
+    /// Third corner [m].
+    pub c: Vec3,
+    /// Unit normal pointing into the fluid.
+    pub normal: Vec3,
+}
+
+impl Triangle {
+    /// Closest point of the triangle to `p` (region tests on the barycentric
+    /// coordinates: vertex, edge or face region).
+    pub fn closest_point(&self, p: &Vec3) -> Vec3 {
+        let (a, b, c) = (self.a, self.b, self.c);
+        let ab = b - a;
+        let ac = c - a;
+        let ap = p - a;
+        let d1 = ab.dot(&ap);
+        let d2 = ac.dot(&ap);
+        if d1 <= 0.0 && d2 <= 0.0 {
+            return a;
+        }
+        let bp = p - b;
+        let d3 = ab.dot(&bp);
+        let d4 = ac.dot(&bp);
+        if d3 >= 0.0 && d4 <= d3 {
+            return b;
+        }
+        let vc = d1 * d4 - d3 * d2;
+        if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+            return a + ab * (d1 / (d1 - d3));
+        }
+        let cp = p - c;
+        let d5 = ab.dot(&cp);
+        let d6 = ac.dot(&cp);
+        if d6 >= 0.0 && d5 <= d6 {
+            return c;
+        }
+        let vb = d5 * d2 - d1 * d6;
+        if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+            return a + ac * (d2 / (d2 - d6));
+        }
+        let va = d3 * d6 - d5 * d4;
+        if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+            return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+        }
+        let denom = 1.0 / (va + vb + vc);
+        a + ab * (vb * denom) + ac * (vc * denom)
+    }
+}
+
+/// All wall triangles, binned on a uniform grid for the contact search.
+#[derive(Debug, Clone)]
+pub struct Walls {
+    /// Triangles.
+    pub triangles: Vec<Triangle>,
+    origin: Vec3,
+    h: f64,
+    n: [usize; 3],
+    offsets: Vec<usize>,
+    items: Vec<usize>,
+}
+
+impl Walls {
+    /// Triangulate the faces of the named patches (fan from the first point;
+    /// blockMesh faces are planar quads). `reach` is the largest distance at
+    /// which a particle can touch a wall (its radius), used for the bins.
+    pub fn from_mesh(mesh: &FoamMesh, patch_names: &[String], reach: f64, source: &str) -> Result<Walls> {
+        let mut triangles = Vec::new();
+        for name in patch_names {
+            let Some(pi) = mesh.patch_index(name) else {
+                let have: Vec<&str> = mesh.patches.iter().map(|p| p.name.as_str()).collect();
+                return Err(DemError::Input(format!(
+                    "{source}: wall patch '{name}' is not in the mesh; the mesh has patches: {}",
+                    have.join(", ")
+                )));
+            };
+            let p = &mesh.patches[pi];
+            for f in p.start..p.start + p.size {
+                let pts: Vec<Vec3> = mesh.face(f).collect();
+                // Boundary normals point out of the owner cell, i.e. out of the
+                // fluid: the wall normal into the fluid is the opposite.
+                let normal = -mesh.face_normals[f];
+                for k in 1..pts.len().saturating_sub(1) {
+                    triangles.push(Triangle { a: pts[0], b: pts[k], c: pts[k + 1], normal });
+                }
+            }
+        }
+        Ok(Self::from_triangles(triangles, mesh.bounds, reach))
+    }
+
+    /// Bin the triangles on a grid of spacing about 2 `reach` over `bounds`.
+    pub fn from_triangles(triangles: Vec<Triangle>, bounds: (Vec3, Vec3), reach: f64) -> Walls {
+        let h = (2.0 * reach).max(1e-12);
+        let origin = bounds.0 - Vec3::repeat(h);
+        let ext = bounds.1 - bounds.0 + Vec3::repeat(2.0 * h);
+        let mut n = [1usize; 3];
+        for a in 0..3 {
+            n[a] = ((ext[a] / h).ceil() as usize).clamp(1, 4096);
+        }
+        let mut walls = Walls { triangles, origin, h, n, offsets: vec![], items: vec![] };
+        let nb = n[0] * n[1] * n[2];
+        let mut lists: Vec<Vec<usize>> = vec![Vec::new(); nb];
+        for (t, tri) in walls.triangles.iter().enumerate() {
+            let lo = tri.a.inf(&tri.b).inf(&tri.c) - Vec3::repeat(reach);
+            let hi = tri.a.sup(&tri.b).sup(&tri.c) + Vec3::repeat(reach);
+            let (l, u) = (walls.bin(&lo), walls.bin(&hi));
+            for k in l[2]..=u[2] {
+                for j in l[1]..=u[1] {
+                    for i in l[0]..=u[0] {
+                        lists[(k * n[1] + j) * n[0] + i].push(t);
+                    }
+                }
+            }
+        }
+        walls.offsets.push(0);
+        for l in lists {
+            walls.items.extend(l);
+            walls.offsets.push(walls.items.len());
+        }
+        walls
+    }
+
+    fn bin(&self, x: &Vec3) -> [usize; 3] {
+        let mut b = [0; 3];
+        for a in 0..3 {
+            b[a] = (((x[a] - self.origin[a]) / self.h).max(0.0) as usize).min(self.n[a] - 1);
+        }
+        b
+    }
+
+    /// Triangles that may touch a sphere centred at `x` whose radius is at most `reach`.
+    pub fn candidates(&self, x: &Vec3) -> &[usize] {
+        if self.triangles.is_empty() {
+            return &[];
+        }
+        let b = self.bin(x);
+        let k = (b[2] * self.n[1] + b[1]) * self.n[0] + b[0];
+        &self.items[self.offsets[k]..self.offsets[k + 1]]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closest_point_in_each_region() {
+        let t = Triangle { a: Vec3::zeros(), b: Vec3::x(), c: Vec3::y(), normal: Vec3::z() };
+        assert!((t.closest_point(&Vec3::new(0.2, 0.2, 1.0)) - Vec3::new(0.2, 0.2, 0.0)).norm() < 1e-15);
+        assert_eq!(t.closest_point(&Vec3::new(-1.0, -1.0, 0.0)), Vec3::zeros());
+        assert_eq!(t.closest_point(&Vec3::new(0.5, -1.0, 0.3)), Vec3::new(0.5, 0.0, 0.0));
+        let q = t.closest_point(&Vec3::new(1.0, 1.0, 0.0));
+        assert!((q - Vec3::new(0.5, 0.5, 0.0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn wall_normals_point_into_the_fluid() {
+        let m = FoamMesh::block(Vec3::zeros(), Vec3::new(1.0, 1.0, 1.0), [2, 2, 2], ["wall"; 6]);
+        let names: Vec<String> = m.patches.iter().map(|p| p.name.clone()).collect();
+        let w = Walls::from_mesh(&m, &names, 0.1, "test").unwrap();
+        assert_eq!(w.triangles.len(), 6 * 4 * 2);
+        let centre = Vec3::repeat(0.5);
+        for t in &w.triangles {
+            assert!((centre - t.a).dot(&t.normal) > 0.0);
+        }
+    }
+}
