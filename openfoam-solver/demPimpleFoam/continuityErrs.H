@@ -1,0 +1,17 @@
+// Continuity error of the void-fraction weighted equation
+{
+    const volScalarField contErr(ddtVoidfraction + fvc::div(alphaPhi));
+
+    const scalar sumLocalContErr =
+        runTime.deltaTValue()*mag(contErr)().weightedAverage(mesh.V()).value();
+
+    const scalar globalContErr =
+        runTime.deltaTValue()*contErr.weightedAverage(mesh.V()).value();
+
+    cumulativeContErr += globalContErr;
+
+    Info<< "time step continuity errors : sum local = " << sumLocalContErr
+        << ", global = " << globalContErr
+        << ", cumulative = " << cumulativeContErr
+        << endl;
+}

@@ -1,0 +1,444 @@
+/*---------------------------------------------------------------------------*\
+    demPimpleFoam: CFD-DEM coupling of OpenFOAM v1912 with the rust-dem library.
+    License: GPL-3.0-or-later (as OpenFOAM).
+\*---------------------------------------------------------------------------*/
+
+#include "demCoupling.H"
+#include "fvc.H"
+#include "zeroGradientFvPatchFields.H"
+#include "OSspecific.H"
+
+#include <dlfcn.h>
+#include <unistd.h>
+#include <climits>
+#include <cstdlib>
+#include <vector>
+
+// * * * * * * * * * * * * * Private Member Functions  * * * * * * * * * * * //
+
+namespace
+{
+
+//- Directory of the running executable (for <bin>/../lib/librust_dem.so)
+Foam::fileName executableDir()
+{
+    char buf[PATH_MAX];
+    const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof(buf) - 1);
+    if (n <= 0)
+    {
+        return Foam::fileName(".");
+    }
+    buf[n] = '\0';
+    return Foam::fileName(buf).path();
+}
+
+} // End anonymous namespace
+
+
+void Foam::demCoupling::loadLibrary()
+{
+    fileName libPath;
+    const char* env = ::getenv("RUST_DEM_LIBRARY");
+    if (couplingDict_.found("library"))
+    {
+        libPath = couplingDict_.get<fileName>("library");
+        libPath.expand();
+    }
+    else if (env && *env)
+    {
+        libPath = env;
+    }
+    else
+    {
+        libPath = executableDir()/".."/"lib"/"librust_dem.so";
+    }
+
+    lib_.handle = ::dlopen(libPath.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!lib_.handle)
+    {
+        FatalErrorInFunction
+            << "Cannot load the DEM library " << libPath << nl
+            << "    " << ::dlerror() << nl
+            << "    Build it with ./Allwmake at the top of the repository, or"
+            << " point to it with the keyword 'library' in the 'coupling'"
+            << " dictionary of " << properties_.objectPath()
+            << " or the environment variable RUST_DEM_LIBRARY." << nl
+            << exit(FatalError);
+    }
+
+    auto sym = [&](const char* name) -> void*
+    {
+        void* p = ::dlsym(lib_.handle, name);
+        if (!p)
+        {
+            FatalErrorInFunction
+                << "The DEM library " << libPath << " has no symbol '" << name
+                << "': it is older or newer than this solver. Rebuild both"
+                << " with ./Allwmake." << nl
+                << exit(FatalError);
+        }
+        return p;
+    };
+
+    #define LOAD(member, name)                                                \
+        lib_.member = reinterpret_cast<decltype(lib_.member)>(sym(#name))
+
+    LOAD(abi_version, rdem_abi_version);
+    LOAD(last_error, rdem_last_error);
+    LOAD(world_create, rdem_world_create);
+    LOAD(world_destroy, rdem_world_destroy);
+    LOAD(world_set_mesh, rdem_world_set_mesh);
+    LOAD(world_needs_curl, rdem_world_needs_curl);
+    LOAD(world_set_time, rdem_world_set_time);
+    LOAD(world_evolve, rdem_world_evolve);
+    LOAD(world_exchange, rdem_world_exchange);
+    LOAD(world_write, rdem_world_write);
+    LOAD(world_read, rdem_world_read);
+    LOAD(world_stats, rdem_world_stats);
+
+    #undef LOAD
+
+    if (lib_.abi_version() != RDEM_ABI_VERSION)
+    {
+        FatalErrorInFunction
+            << "The DEM library " << libPath << " implements C ABI version "
+            << lib_.abi_version() << " but this solver was built for version "
+            << RDEM_ABI_VERSION << ". Rebuild both with ./Allwmake." << nl
+            << exit(FatalError);
+    }
+
+    Info<< "DEM library: " << libPath << " (C ABI " << RDEM_ABI_VERSION
+        << ")" << endl;
+}
+
+
+void Foam::demCoupling::check(RdemStatus status, const char* call) const
+{
+    if (status != RdemOk)
+    {
+        FatalErrorInFunction
+            << "DEM (rust-dem) " << call << " failed:" << nl
+            << "    " << lib_.last_error() << nl
+            << exit(FatalError);
+    }
+}
+
+
+void Foam::demCoupling::sendMesh()
+{
+    const pointField& pts = mesh_.points();
+    const faceList& faces = mesh_.faces();
+
+    std::vector<int32_t> offsets(faces.size() + 1, 0);
+    std::vector<int32_t> facePoints;
+    facePoints.reserve(4*faces.size());
+    forAll(faces, facei)
+    {
+        for (const label pointi : faces[facei])
+        {
+            facePoints.push_back(pointi);
+        }
+        offsets[facei + 1] = facePoints.size();
+    }
+
+    const polyBoundaryMesh& bm = mesh_.boundaryMesh();
+    std::vector<RdemPatch> patches(bm.size());
+    forAll(bm, patchi)
+    {
+        patches[patchi].name = bm[patchi].name().c_str();
+        patches[patchi].patch_type = bm[patchi].type().c_str();
+        patches[patchi].start = bm[patchi].start();
+        patches[patchi].size = bm[patchi].size();
+    }
+
+    static_assert(sizeof(label) == sizeof(int32_t), "32-bit labels");
+
+    RdemMesh m;
+    m.points = reinterpret_cast<const double*>(pts.cdata());
+    m.n_points = pts.size();
+    m.face_offsets = offsets.data();
+    m.face_points = facePoints.data();
+    m.n_faces = faces.size();
+    m.owner = mesh_.faceOwner().cdata();
+    m.neighbour = mesh_.faceNeighbour().cdata();
+    m.n_internal_faces = mesh_.nInternalFaces();
+    m.cell_centres = reinterpret_cast<const double*>(mesh_.C().primitiveField().cdata());
+    m.cell_volumes = mesh_.V().field().cdata();
+    m.n_cells = mesh_.nCells();
+
+    check
+    (
+        lib_.world_set_mesh(world_, &m, patches.data(), patches.size()),
+        "rdem_world_set_mesh"
+    );
+}
+
+
+Foam::fileName Foam::demCoupling::demDir(const word& timeName) const
+{
+    return mesh_.time().path()/timeName/"dem";
+}
+
+
+// * * * * * * * * * * * * * * * * Constructors  * * * * * * * * * * * * * * //
+
+Foam::demCoupling::demCoupling(const fvMesh& mesh)
+:
+    mesh_(mesh),
+    properties_
+    (
+        IOobject
+        (
+            "demProperties",
+            mesh.time().constant(),
+            mesh,
+            IOobject::MUST_READ,
+            IOobject::NO_WRITE
+        )
+    ),
+    couplingDict_(properties_.subOrEmptyDict("coupling")),
+    world_(nullptr),
+    voidfraction_
+    (
+        IOobject
+        (
+            "voidfraction",
+            mesh.time().timeName(),
+            mesh,
+            IOobject::READ_IF_PRESENT,
+            IOobject::AUTO_WRITE
+        ),
+        mesh,
+        dimensionedScalar("one", dimless, 1.0),
+        zeroGradientFvPatchScalarField::typeName
+    ),
+    Ksl_
+    (
+        IOobject
+        (
+            "Ksl",
+            mesh.time().timeName(),
+            mesh,
+            IOobject::READ_IF_PRESENT,
+            IOobject::AUTO_WRITE
+        ),
+        mesh,
+        dimensionedScalar("zero", dimDensity/dimTime, 0.0),
+        zeroGradientFvPatchScalarField::typeName
+    ),
+    Us_
+    (
+        IOobject
+        (
+            "Us",
+            mesh.time().timeName(),
+            mesh,
+            IOobject::READ_IF_PRESENT,
+            IOobject::AUTO_WRITE
+        ),
+        mesh,
+        dimensionedVector("zero", dimVelocity, Zero),
+        zeroGradientFvPatchVectorField::typeName
+    ),
+    fExplicit_
+    (
+        IOobject
+        (
+            "fExplicit",
+            mesh.time().timeName(),
+            mesh,
+            IOobject::READ_IF_PRESENT,
+            IOobject::AUTO_WRITE
+        ),
+        mesh,
+        dimensionedVector("zero", dimForce/dimVolume, Zero),
+        zeroGradientFvPatchVectorField::typeName
+    ),
+    ddtVoidfraction_(couplingDict_.getOrDefault<Switch>("ddtVoidfraction", true)),
+    ReCrit_(-1),
+    bulkPatch_(),
+    bulkDiameter_(0),
+    Re_(0)
+{
+    if (couplingDict_.found("laminarSwitch"))
+    {
+        const dictionary& ls = couplingDict_.subDict("laminarSwitch");
+        ReCrit_ = ls.get<scalar>("Re");
+        bulkPatch_ = ls.get<word>("patch");
+        bulkDiameter_ = ls.get<scalar>("diameter");
+        if (mesh_.boundaryMesh().findPatchID(bulkPatch_) < 0)
+        {
+            FatalIOErrorInFunction(ls)
+                << "laminarSwitch: patch '" << bulkPatch_
+                << "' is not in the mesh; the mesh has patches "
+                << mesh_.boundaryMesh().names() << nl
+                << exit(FatalIOError);
+        }
+        if (bulkDiameter_ <= 0)
+        {
+            FatalIOErrorInFunction(ls)
+                << "laminarSwitch: diameter must be positive" << nl
+                << exit(FatalIOError);
+        }
+    }
+
+    loadLibrary();
+
+    const fileName caseDir = mesh.time().path();
+    check(lib_.world_create(caseDir.c_str(), &world_), "rdem_world_create");
+    sendMesh();
+
+    const fileName restartDir = demDir(mesh.time().timeName());
+    if (isFile(restartDir/"state.json"))
+    {
+        Info<< "DEM: restarting from " << restartDir << endl;
+        check(lib_.world_read(world_, restartDir.c_str()), "rdem_world_read");
+    }
+    check
+    (
+        lib_.world_set_time(world_, mesh.time().value()),
+        "rdem_world_set_time"
+    );
+
+    RdemStats s;
+    check(lib_.world_stats(world_, &s), "rdem_world_stats");
+    Info<< "DEM: " << s.n_particles << " particles, DEM step "
+        << s.dem_dt << " s, ddt(voidfraction) "
+        << (ddtVoidfraction_ ? "on" : "off") << ", laminar switch "
+        << (ReCrit_ > 0 ? "below Re " + Foam::name(ReCrit_) : word("off"))
+        << nl << endl;
+}
+
+
+// * * * * * * * * * * * * * * * * Destructor  * * * * * * * * * * * * * * * //
+
+Foam::demCoupling::~demCoupling()
+{
+    if (world_ && lib_.world_destroy)
+    {
+        lib_.world_destroy(world_);
+    }
+    // The library stays loaded until exit: unloading Rust's thread-local
+    // destructors early is not worth the risk.
+}
+
+
+// * * * * * * * * * * * * * * * Member Functions  * * * * * * * * * * * * * //
+
+void Foam::demCoupling::evolve
+(
+    const volVectorField& U,
+    const volScalarField& p,
+    const dimensionedScalar& rho,
+    const volScalarField& nu
+)
+{
+    const volVectorField gradp(fvc::grad(p));
+
+    // curl(U) only when the DEM needs it (lift on): a force switched off
+    // costs nothing.
+    tmp<volVectorField> tcurlU;
+    const bool needsCurl = lib_.world_needs_curl(world_) != 0;
+    if (needsCurl)
+    {
+        tcurlU = fvc::curl(U);
+    }
+
+    RdemFluid f;
+    f.u = reinterpret_cast<const double*>(U.primitiveField().cdata());
+    f.grad_p = reinterpret_cast<const double*>(gradp.primitiveField().cdata());
+    f.curl_u =
+        needsCurl
+      ? reinterpret_cast<const double*>(tcurlU().primitiveField().cdata())
+      : nullptr;
+    f.n_cells = mesh_.nCells();
+    f.rho = rho.value();
+    f.nu = gAverage(nu.primitiveField());
+
+    check
+    (
+        lib_.world_evolve(world_, &f, mesh_.time().deltaTValue()),
+        "rdem_world_evolve"
+    );
+    check
+    (
+        lib_.world_set_time(world_, mesh_.time().value()),
+        "rdem_world_set_time"
+    );
+
+    RdemExchange ex;
+    ex.voidfraction = voidfraction_.primitiveFieldRef().data();
+    ex.ksl = Ksl_.primitiveFieldRef().data();
+    ex.us = reinterpret_cast<double*>(Us_.primitiveFieldRef().data());
+    ex.f_explicit = reinterpret_cast<double*>(fExplicit_.primitiveFieldRef().data());
+    ex.n_cells = mesh_.nCells();
+    check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+
+    voidfraction_.correctBoundaryConditions();
+    Ksl_.correctBoundaryConditions();
+    Us_.correctBoundaryConditions();
+    fExplicit_.correctBoundaryConditions();
+
+    RdemStats s;
+    check(lib_.world_stats(world_, &s), "rdem_world_stats");
+    Info<< "DEM: particles " << s.n_particles
+        << " (injected " << s.n_injected << ", removed " << s.n_removed
+        << (s.n_lost ? ", LOST THROUGH WALLS " + Foam::name(label(s.n_lost)) : word(""))
+        << "), contacts " << s.n_contacts
+        << ", sub-steps " << s.n_substeps
+        << ", max overlap/r " << s.max_overlap_ratio
+        << ", alpha in [" << gMin(voidfraction_.primitiveField()) << ", "
+        << gMax(voidfraction_.primitiveField()) << "]";
+    if (s.clipped_volume > 0)
+    {
+        Info<< ", volume clipped at alphaMin " << s.clipped_volume << " m3";
+    }
+    Info<< endl;
+}
+
+
+void Foam::demCoupling::laminarSwitch
+(
+    const surfaceScalarField& alphaPhi,
+    const volScalarField& nu
+)
+{
+    if (ReCrit_ <= 0)
+    {
+        return;
+    }
+    const label patchi = mesh_.boundaryMesh().findPatchID(bulkPatch_);
+    const scalar flux = mag(gSum(alphaPhi.boundaryField()[patchi]));
+    const scalar area = gSum(mesh_.magSf().boundaryField()[patchi]);
+    const scalar Ubulk = flux/max(area, VSMALL);
+    Re_ = Ubulk*bulkDiameter_/max(gAverage(nu.primitiveField()), VSMALL);
+
+    if (Re_ < ReCrit_)
+    {
+        volScalarField& nut =
+            const_cast<volScalarField&>
+            (
+                mesh_.lookupObject<volScalarField>("nut")
+            );
+        nut.primitiveFieldRef() = 0;
+        for (auto& pf : nut.boundaryFieldRef())
+        {
+            pf == scalarField(pf.size(), 0);
+        }
+        Info<< "Laminar switch: bulk Re " << Re_ << " < " << ReCrit_
+            << ": turbulent viscosity set to zero" << endl;
+    }
+}
+
+
+void Foam::demCoupling::write() const
+{
+    if (mesh_.time().writeTime())
+    {
+        const fileName dir = demDir(mesh_.time().timeName());
+        check(lib_.world_write(world_, dir.c_str()), "rdem_world_write");
+    }
+}
+
+
+// ************************************************************************* //

@@ -1,0 +1,167 @@
+/*---------------------------------------------------------------------------*\
+    demPimpleFoam: CFD-DEM coupling of OpenFOAM v1912 with the rust-dem library.
+    License: GPL-3.0-or-later (as OpenFOAM).
+
+Class
+    Foam::demCoupling
+
+Description
+    The fluid side of the coupling to the rust-dem DEM library.
+
+    Loads librust_dem.so at run time (dlopen) and talks to it through the C
+    ABI of rust_dem.h: hands over the mesh once, then every CFD step passes
+    the cell-centred U, grad(p) (and curl(U) when lift is on) and gets back
+    the void fraction, the implicit momentum coefficient Ksl, the particle
+    velocity average Us and the explicit force (CFDEMcoupling's field names).
+
+    Settings: the 'coupling' dictionary of constant/demProperties; the other
+    dictionaries there are read by the DEM itself.
+
+    \verbatim
+    coupling
+    {
+        ddtVoidfraction on;         // d(alpha)/dt in continuity (default on)
+        laminarSwitch               // optional: nut -> 0 below Re
+        {
+            Re          2300;       // critical bulk Reynolds number
+            patch       inlet;      // bulk velocity = |flux| / area here
+            diameter    0.022;      // length of the Reynolds number [m]
+        }
+        library "path/librust_dem.so";   // optional (or $RUST_DEM_LIBRARY)
+    }
+    \endverbatim
+
+SourceFiles
+    demCoupling.C
+
+\*---------------------------------------------------------------------------*/
+
+#ifndef demCoupling_H
+#define demCoupling_H
+
+#include "fvCFD.H"
+#include "rust_dem.h"
+
+namespace Foam
+{
+
+/*---------------------------------------------------------------------------*\
+                         Class demCoupling Declaration
+\*---------------------------------------------------------------------------*/
+
+class demCoupling
+{
+    // Private data
+
+        //- The function table of the loaded DEM library
+        struct library
+        {
+            void* handle = nullptr;
+            decltype(&rdem_abi_version) abi_version = nullptr;
+            decltype(&rdem_last_error) last_error = nullptr;
+            decltype(&rdem_world_create) world_create = nullptr;
+            decltype(&rdem_world_destroy) world_destroy = nullptr;
+            decltype(&rdem_world_set_mesh) world_set_mesh = nullptr;
+            decltype(&rdem_world_needs_curl) world_needs_curl = nullptr;
+            decltype(&rdem_world_set_time) world_set_time = nullptr;
+            decltype(&rdem_world_evolve) world_evolve = nullptr;
+            decltype(&rdem_world_exchange) world_exchange = nullptr;
+            decltype(&rdem_world_write) world_write = nullptr;
+            decltype(&rdem_world_read) world_read = nullptr;
+            decltype(&rdem_world_stats) world_stats = nullptr;
+        };
+
+        const fvMesh& mesh_;
+
+        //- constant/demProperties
+        IOdictionary properties_;
+
+        //- Its 'coupling' sub-dictionary
+        dictionary couplingDict_;
+
+        library lib_;
+
+        RdemWorld* world_;
+
+        //- Fluid volume fraction alpha [-]
+        volScalarField voidfraction_;
+
+        //- Implicit momentum exchange coefficient [kg/m^3/s]
+        volScalarField Ksl_;
+
+        //- Drag-weighted particle velocity average [m/s]
+        volVectorField Us_;
+
+        //- Explicit force on the particles per volume [N/m^3]
+        volVectorField fExplicit_;
+
+        //- Include d(alpha)/dt in continuity
+        bool ddtVoidfraction_;
+
+        //- Laminar switch settings (ReCrit_ <= 0: off)
+        scalar ReCrit_;
+        word bulkPatch_;
+        scalar bulkDiameter_;
+
+        //- Bulk Reynolds number of the last step
+        scalar Re_;
+
+
+    // Private Member Functions
+
+        void loadLibrary();
+        void check(RdemStatus status, const char* call) const;
+        void sendMesh();
+        fileName demDir(const word& timeName) const;
+
+
+public:
+
+    // Constructors
+
+        //- Load the DEM, hand it the mesh, restart it if the start time has
+        //  a DEM state
+        demCoupling(const fvMesh& mesh);
+
+        //- No copy
+        demCoupling(const demCoupling&) = delete;
+        void operator=(const demCoupling&) = delete;
+
+
+    //- Destructor
+    ~demCoupling();
+
+
+    // Member Functions
+
+        //- Advance the particles over the coming time step in the fluid
+        //  (U, p) and update voidfraction, Ksl, Us and fExplicit
+        void evolve
+        (
+            const volVectorField& U,
+            const volScalarField& p,
+            const dimensionedScalar& rho,
+            const volScalarField& nu
+        );
+
+        //- Scale the turbulent viscosity to zero below the critical bulk
+        //  Reynolds number (physics.md section 1)
+        void laminarSwitch(const surfaceScalarField& alphaPhi, const volScalarField& nu);
+
+        //- Write the DEM state at OpenFOAM's write times
+        void write() const;
+
+        //- Access
+        volScalarField& voidfraction() { return voidfraction_; }
+        const volScalarField& Ksl() const { return Ksl_; }
+        const volVectorField& Us() const { return Us_; }
+        const volVectorField& fExplicit() const { return fExplicit_; }
+        bool ddtVoidfraction() const { return ddtVoidfraction_; }
+};
+
+
+} // End namespace Foam
+
+#endif
+
+// ************************************************************************* //

@@ -1,0 +1,101 @@
+/*---------------------------------------------------------------------------*\
+    demPimpleFoam: CFD-DEM coupling of OpenFOAM v1912 with the rust-dem library.
+    License: GPL-3.0-or-later (as OpenFOAM).
+
+Application
+    demPimpleFoam
+
+Group
+    grpLagrangianSolvers
+
+Description
+    Transient incompressible solver for a fluid carrying discrete particles
+    (CFD-DEM), derived from pimpleFoam. The particles live in the rust-dem
+    library, called each time step through its C ABI (demCoupling).
+
+    Fluid equations (physics.md section 1, "model A"):
+        d(alpha)/dt + div(alpha U) = 0
+        d(alpha U)/dt + div(alpha U U) - div(alpha nuEff grad U)
+            = -alpha grad p - Ksl/rho (U - Us) - fExplicit/rho
+    with the phase-weighted k-epsilon model of DPMFoam and an optional
+    laminar switch below a set bulk Reynolds number.
+
+    Settings: constant/demProperties.
+
+\*---------------------------------------------------------------------------*/
+
+#include "fvCFD.H"
+#include "singlePhaseTransportModel.H"
+#include "PhaseIncompressibleTurbulenceModel.H"
+#include "pimpleControl.H"
+#include "demCoupling.H"
+
+// * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
+
+int main(int argc, char *argv[])
+{
+    argList::addNote
+    (
+        "Transient incompressible solver for fluid-particle flows, coupled"
+        " to the rust-dem discrete element library (CFD-DEM)."
+    );
+
+    #include "postProcess.H"
+
+    #include "addCheckCaseOptions.H"
+    #include "setRootCaseLists.H"
+    #include "createTime.H"
+    #include "createMesh.H"
+    #include "createControl.H"
+    #include "createTimeControls.H"
+    #include "createFields.H"
+    #include "initContinuityErrs.H"
+
+    turbulence->validate();
+
+    Info<< "\nStarting time loop\n" << endl;
+
+    while (runTime.run())
+    {
+        #include "readTimeControls.H"
+        #include "CourantNo.H"
+        #include "setDeltaT.H"
+
+        ++runTime;
+
+        Info<< "Time = " << runTime.timeName() << nl << endl;
+
+        #include "couplingStep.H"
+
+        // --- Pressure-velocity PIMPLE corrector loop
+        while (pimple.loop())
+        {
+            #include "UEqn.H"
+
+            // --- Pressure corrector loop
+            while (pimple.correct())
+            {
+                #include "pEqn.H"
+            }
+
+            if (pimple.turbCorr())
+            {
+                laminarTransport.correct();
+                turbulence->correct();
+                dem.laminarSwitch(alphaPhi, laminarTransport.nu()());
+            }
+        }
+
+        dem.write();
+        runTime.write();
+
+        runTime.printExecutionTime(Info);
+    }
+
+    Info<< "End\n" << endl;
+
+    return 0;
+}
+
+
+// ************************************************************************* //

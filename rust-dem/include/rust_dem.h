@@ -1,0 +1,229 @@
+/* rust_dem.h: C ABI of the rust-dem DEM library.
+ *
+ * Generated from rust-dem/src/ffi.rs by cbindgen (rust-dem/cbindgen.toml);
+ * do not edit by hand: the test header_agreement checks it.
+ *
+ * Every fallible call returns an RdemStatus; on failure rdem_last_error()
+ * gives the message on the calling thread. Arrays are flat double arrays,
+ * 3 values per vector, in cell order. SI units. */
+
+#ifndef RUST_DEM_H
+#define RUST_DEM_H
+
+
+
+#include <stddef.h>
+#include <stdint.h>
+
+// Version of this ABI; a caller built against another header refuses to run.
+#define RDEM_ABI_VERSION 1
+
+// Status of a call.
+typedef enum RdemStatus {
+  // Success.
+  RdemOk = 0,
+  // A required pointer was null.
+  RdemNullPointer = 1,
+  // Bad settings or input data; the message names the file and keyword.
+  RdemInvalidInput = 2,
+  // The simulation failed (non-finite values, unstable step, ...).
+  RdemPhysicsError = 3,
+  // Reading or writing a file failed.
+  RdemIoError = 4,
+  // Call made in the wrong order.
+  RdemStateError = 5,
+  // A bug in the library (a caught panic); the message says where.
+  RdemInternalError = 6,
+} RdemStatus;
+
+// Opaque DEM world.
+typedef struct RdemWorld RdemWorld;
+
+// The fluid mesh in OpenFOAM's polyMesh layout. Labels are 32-bit as in
+// Debian's OpenFOAM (WM_LABEL_SIZE=32).
+typedef struct RdemMesh {
+  // Point coordinates, 3 per point [m].
+  const double *points;
+  // Number of points.
+  size_t n_points;
+  // Offsets into `face_points`, n_faces + 1 entries.
+  const int32_t *face_offsets;
+  // Point labels of all faces, concatenated.
+  const int32_t *face_points;
+  // Number of faces (internal and boundary).
+  size_t n_faces;
+  // Owner cell of each face (n_faces entries).
+  const int32_t *owner;
+  // Neighbour cell of each internal face (n_internal_faces entries).
+  const int32_t *neighbour;
+  // Number of internal faces.
+  size_t n_internal_faces;
+  // Cell centres, 3 per cell [m].
+  const double *cell_centres;
+  // Cell volumes [m^3].
+  const double *cell_volumes;
+  // Number of cells.
+  size_t n_cells;
+} RdemMesh;
+
+// One boundary patch.
+typedef struct RdemPatch {
+  // Patch name (NUL-terminated).
+  const char *name;
+  // OpenFOAM patch type, e.g. "wall", "patch", "empty" (NUL-terminated).
+  const char *patch_type;
+  // First face.
+  size_t start;
+  // Number of faces.
+  size_t size;
+} RdemPatch;
+
+// Cell-centred fluid fields of one CFD step.
+typedef struct RdemFluid {
+  // Fluid velocity U, 3 per cell [m/s].
+  const double *u;
+  // grad(p) of the kinematic pressure without its hydrostatic part, 3 per cell [m/s^2].
+  const double *grad_p;
+  // curl(U), 3 per cell [1/s]; may be null when lift is off.
+  const double *curl_u;
+  // Number of cells.
+  size_t n_cells;
+  // Fluid density [kg/m^3].
+  double rho;
+  // Kinematic viscosity [m^2/s].
+  double nu;
+} RdemFluid;
+
+// Coupling fields filled by [`rdem_world_exchange`] (arrays owned by the caller).
+typedef struct RdemExchange {
+  // Void fraction, 1 per cell [-].
+  double *voidfraction;
+  // Implicit momentum coefficient Ksl, 1 per cell [kg/(m^3 s)].
+  double *ksl;
+  // Particle velocity average Us, 3 per cell [m/s].
+  double *us;
+  // Explicit force on the particles per volume, 3 per cell [N/m^3]; the
+  // fluid receives minus this.
+  double *f_explicit;
+  // Number of cells.
+  size_t n_cells;
+} RdemExchange;
+
+// Figures of the last step.
+typedef struct RdemStats {
+  // DEM time [s].
+  double time;
+  // Particles in the domain.
+  uint64_t n_particles;
+  // Particles injected so far.
+  uint64_t n_injected;
+  // Particles removed through outlets so far.
+  uint64_t n_removed;
+  // Particles lost through walls so far (should be 0).
+  uint64_t n_lost;
+  // Active contacts.
+  uint64_t n_contacts;
+  // DEM sub-steps in the last CFD step.
+  uint64_t n_substeps;
+  // DEM step limit [s].
+  double dem_dt;
+  // Kinetic energy of the particles [J].
+  double kinetic_energy;
+  // Largest overlap divided by the radius in the last step [-].
+  double max_overlap_ratio;
+  // Total particle volume [m^3].
+  double particle_volume;
+  // Particle volume found in the void-fraction field [m^3].
+  double field_volume;
+  // Volume not placed because of the alphaMin bound [m^3].
+  double clipped_volume;
+} RdemStats;
+
+#ifdef __cplusplus
+extern "C" {
+#endif // __cplusplus
+
+// The ABI version of the loaded library ([`RDEM_ABI_VERSION`]).
+uint32_t rdem_abi_version(void);
+
+// The message of the last failed call on this thread ("" after a success).
+// The pointer stays valid until the next call on this thread.
+const char *rdem_last_error(void);
+
+// Create a world for the OpenFOAM case in `case_dir`: reads
+// `constant/demProperties` and `constant/g`. On success `*out` holds the
+// handle, to be released with [`rdem_world_destroy`].
+//
+// # Safety
+// `case_dir` must be a NUL-terminated string and `out` a valid pointer.
+enum RdemStatus rdem_world_create(const char *case_dir, struct RdemWorld **out);
+
+// Release a world (null is ignored).
+//
+// # Safety
+// `world` must come from [`rdem_world_create`] and not be used afterwards.
+void rdem_world_destroy(struct RdemWorld *world);
+
+// Hand over the fluid mesh and its boundary patches. The DEM builds its cell
+// locator and its wall triangles (from the wall patches) from them.
+//
+// # Safety
+// Every pointer in `mesh` must hold the counts it states; `patches` must hold
+// `n_patches` entries.
+enum RdemStatus rdem_world_set_mesh(struct RdemWorld *world,
+                                    const struct RdemMesh *mesh,
+                                    const struct RdemPatch *patches,
+                                    size_t n_patches);
+
+// 1 when the settings need curl(U) (lift on), else 0 (also for null).
+//
+// # Safety
+// `world` must be null or a live handle.
+int32_t rdem_world_needs_curl(const struct RdemWorld *world);
+
+// Set the DEM time (start of the run or after a restart) [s].
+//
+// # Safety
+// `world` must be a live handle.
+enum RdemStatus rdem_world_set_time(struct RdemWorld *world, double time);
+
+// Advance the particles by one CFD step `dt` [s] in the given fluid, in
+// sub-steps no longer than the DEM step. Appends a line to the time series.
+//
+// # Safety
+// `fluid` must point to a valid struct whose arrays hold `n_cells` vectors.
+enum RdemStatus rdem_world_evolve(struct RdemWorld *world,
+                                  const struct RdemFluid *fluid,
+                                  double dt);
+
+// Fill the coupling fields of the last step.
+//
+// # Safety
+// The arrays in `out` must hold `n_cells` scalars or vectors as documented.
+enum RdemStatus rdem_world_exchange(const struct RdemWorld *world, const struct RdemExchange *out);
+
+// Write the restart state and the particles into `dir` (the solver passes
+// `<case>/<time>/dem` at OpenFOAM's write times).
+//
+// # Safety
+// `dir` must be a NUL-terminated string.
+enum RdemStatus rdem_world_write(const struct RdemWorld *world, const char *dir);
+
+// Read the state written by [`rdem_world_write`] from `dir` (restart).
+// Call after [`rdem_world_set_mesh`].
+//
+// # Safety
+// `dir` must be a NUL-terminated string.
+enum RdemStatus rdem_world_read(struct RdemWorld *world, const char *dir);
+
+// Figures of the last step.
+//
+// # Safety
+// `out` must be a valid pointer.
+enum RdemStatus rdem_world_stats(const struct RdemWorld *world, struct RdemStats *out);
+
+#ifdef __cplusplus
+}  // extern "C"
+#endif  // __cplusplus
+
+#endif  /* RUST_DEM_H */
