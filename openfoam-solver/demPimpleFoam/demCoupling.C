@@ -382,9 +382,12 @@ void Foam::demCoupling::evolve
     RdemStats s;
     check(lib_.world_stats(world_, &s), "rdem_world_stats");
     Info<< "DEM: particles " << s.n_particles
-        << " (injected " << s.n_injected << ", removed " << s.n_removed
-        << (s.n_lost ? ", LOST THROUGH WALLS " + Foam::name(label(s.n_lost)) : word(""))
-        << "), contacts " << s.n_contacts
+        << " (injected " << s.n_injected << ", removed " << s.n_removed;
+    if (s.n_lost)
+    {
+        Info<< ", LOST THROUGH WALLS " << s.n_lost;
+    }
+    Info<< "), contacts " << s.n_contacts
         << ", sub-steps " << s.n_substeps
         << ", max overlap/r " << s.max_overlap_ratio
         << ", alpha in [" << gMin(voidfraction_.primitiveField()) << ", "

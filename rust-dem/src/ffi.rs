@@ -44,6 +44,9 @@ pub enum RdemStatus {
 pub struct RdemWorld {
     world: World,
     series: Option<TimeSeries>,
+    /// Time the run started from (names the time-series folder, as OpenFOAM's
+    /// function objects do).
+    start_time: f64,
 }
 
 /// The fluid mesh in OpenFOAM's polyMesh layout. Labels are 32-bit as in
@@ -273,7 +276,7 @@ pub unsafe extern "C" fn rdem_world_create(case_dir: *const c_char, out: *mut *m
         // SAFETY: the caller passes a NUL-terminated string or null.
         let dir = unsafe { str_arg(case_dir, "case_dir") }?;
         let world = World::from_case(Path::new(dir))?;
-        let handle = Box::new(RdemWorld { world, series: None });
+        let handle = Box::new(RdemWorld { world, series: None, start_time: 0.0 });
         // SAFETY: checked non-null above.
         unsafe { *out = Box::into_raw(handle) };
         Ok(())
@@ -385,6 +388,9 @@ pub unsafe extern "C" fn rdem_world_set_time(world: *mut RdemWorld, time: f64) -
             return Err(DemError::Input(format!("time {time} is not finite")));
         }
         w.world.time = time;
+        if w.series.is_none() {
+            w.start_time = time;
+        }
         Ok(())
     })
 }
@@ -413,7 +419,9 @@ pub unsafe extern "C" fn rdem_world_evolve(world: *mut RdemWorld, fluid: *const 
         w.world.set_fluid(u, gp, curl, f.rho, f.nu)?;
         w.world.evolve(dt)?;
         if w.series.is_none() {
-            let start = format!("{}", w.world.time - dt);
+            // Shortest representation of the start time, "0" or "0.3" as
+            // OpenFOAM names time folders.
+            let start = format!("{}", w.start_time + 0.0);
             w.series = Some(TimeSeries::open(&w.world.case_dir, &start)?);
         }
         if let Some(s) = w.series.as_mut() {

@@ -81,7 +81,8 @@ impl Particles {
     pub fn kinetic_energy(&self) -> f64 {
         (0..self.len())
             .map(|i| 0.5 * self.mass[i] * self.vel[i].norm_squared() + 0.5 * self.inertia(i) * self.omega[i].norm_squared())
-            .sum()
+            .sum::<f64>()
+            + 0.0
     }
 
     /// Total volume [m^3].
