@@ -53,6 +53,10 @@ int main(int argc, char *argv[])
 
     turbulence->validate();
 
+    // validate() recomputes nut from k and epsilon: apply the laminar switch
+    // again so that a restarted run continues exactly as it stopped.
+    dem.laminarSwitch(alphaPhi, laminarTransport.nu()());
+
     Info<< "\nStarting time loop\n" << endl;
 
     while (runTime.run())

@@ -14,13 +14,15 @@ pub enum DemError {
     Io(String),
     /// A call made in the wrong order (e.g. evolve before the mesh was given).
     State(String),
+    /// A required pointer passed through the C ABI was null.
+    NullPointer(String),
 }
 
 impl DemError {
     /// The message without the category.
     pub fn message(&self) -> &str {
         match self {
-            DemError::Input(m) | DemError::Physics(m) | DemError::Io(m) | DemError::State(m) => m,
+            DemError::Input(m) | DemError::Physics(m) | DemError::Io(m) | DemError::State(m) | DemError::NullPointer(m) => m,
         }
     }
 }

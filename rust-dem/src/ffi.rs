@@ -170,6 +170,7 @@ fn status_of(e: &DemError) -> RdemStatus {
         DemError::Physics(_) => RdemStatus::RdemPhysicsError,
         DemError::Io(_) => RdemStatus::RdemIoError,
         DemError::State(_) => RdemStatus::RdemStateError,
+        DemError::NullPointer(_) => RdemStatus::RdemNullPointer,
     }
 }
 
@@ -197,7 +198,7 @@ fn guard(f: impl FnOnce() -> Result<(), DemError>) -> RdemStatus {
 }
 
 fn null(what: &str) -> DemError {
-    DemError::Input(format!("null pointer passed for {what}"))
+    DemError::NullPointer(format!("null pointer passed for {what}"))
 }
 
 /// # Safety

@@ -75,6 +75,7 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
         (Some(_), None) => {}
         (None, _) => {}
     }
+    world.refresh_void_fraction();
     Ok(())
 }
 

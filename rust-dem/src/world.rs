@@ -275,8 +275,7 @@ impl World {
         }
 
         // Void fraction from the end-of-step positions.
-        coupling::solid_volume(&geo.mesh, &self.particles, self.settings.coupling.void_fraction, &geo.per, &self.satellites, &mut self.solid);
-        self.stats.volume = coupling::void_fraction(&geo.mesh, &self.solid, self.settings.coupling.alpha_min, &mut self.alpha);
+        self.map_volume(geo);
         if self.stats.max_overlap_ratio > self.settings.contact.overlap_warning && !self.overlap_warned {
             eprintln!(
                 "rust-dem: warning: overlap of {:.0} % of the radius at t = {} s (overlapWarning {:.0} %); \
@@ -288,6 +287,20 @@ impl World {
             self.overlap_warned = true;
         }
         Ok(())
+    }
+
+    fn map_volume(&mut self, geo: &Geometry) {
+        coupling::solid_volume(&geo.mesh, &self.particles, self.settings.coupling.void_fraction, &geo.per, &self.satellites, &mut self.solid);
+        self.stats.volume = coupling::void_fraction(&geo.mesh, &self.solid, self.settings.coupling.alpha_min, &mut self.alpha);
+    }
+
+    /// Recompute the void fraction from the particle positions (after a
+    /// restart, so that an exchange before the next step is already right).
+    pub fn refresh_void_fraction(&mut self) {
+        if let Some(geo) = self.geometry.take() {
+            self.map_volume(&geo);
+            self.geometry = Some(geo);
+        }
     }
 
     fn kick(&mut self, h: f64) {

@@ -23,6 +23,7 @@
 /* ------------------------------------------------------------ reporting -- */
 
 static char g_scratch[4096]; /* kept on failure for inspection */
+static int g_note_scratch;   /* print its path on failure (no caller-owned base) */
 
 static void check(int cond, const char *fmt, ...) {
     va_list ap;
@@ -32,7 +33,7 @@ static void check(int cond, const char *fmt, ...) {
     printf("\n");
     va_end(ap);
     if (!cond) {
-        if (g_scratch[0]) printf("(scratch directory kept: %s)\n", g_scratch);
+        if (g_note_scratch) printf("(scratch directory kept: %s)\n", g_scratch);
         exit(1);
     }
 }
@@ -69,7 +70,7 @@ static double rel_diff(double a, double b) {
 /* ------------------------------------------------------------ files ------ */
 
 static void make_dir(const char *path) {
-    check(mkdir(path, 0755) == 0, "mkdir %s", path);
+    if (mkdir(path, 0755) != 0) check(0, "cannot create directory %s", path);
 }
 
 static void write_file(const char *path, const char *text) {
@@ -333,6 +334,7 @@ int main(int argc, char **argv) {
     char cas[4200], nodem[4200], typo[4200], restart[4300], path[4400];
     snprintf(g_scratch, sizeof g_scratch, "%s/drive_abi.XXXXXX", base && *base ? base : "/tmp");
     if (!mkdtemp(g_scratch)) { printf("FAIL: cannot create a directory from %s\n", g_scratch); return 1; }
+    g_note_scratch = argc <= 1; /* run.sh passes its own temporary directory and removes it */
 
     /* 1. The loaded library speaks the ABI this program was compiled against. */
     check(rdem_abi_version() == RDEM_ABI_VERSION, "rdem_abi_version() = %u = RDEM_ABI_VERSION %d",
