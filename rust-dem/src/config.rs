@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// Top-level keywords of demProperties. `coupling` is shared with the solver.
 const TOP_KEYS: &[&str] = &[
     "FoamFile", "particles", "walls", "contact", "timeStep", "periodic", "injection", "coupling",
-    "output", "threads",
+    "output", "threads", "fluidViscosity", "neighbourList",
 ];
 
 /// Mechanical properties of the (monodisperse) particles.
@@ -89,11 +89,84 @@ pub enum CohesionModel {
     },
 }
 
+/// Normal contact sub-model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NormalModel {
+    /// Hertz-Mindlin (stiffness from E and nu).
+    Hertz,
+    /// Linear spring-dashpot with set stiffnesses [N/m].
+    Linear {
+        /// Normal stiffness k_n [N/m].
+        k_n: f64,
+        /// Tangential stiffness k_t [N/m].
+        k_t: f64,
+    },
+}
+
+/// Lubrication sub-model for the normal restitution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Lubrication {
+    /// Constant restitution.
+    None,
+    /// Joseph et al. (2001): e from the impact Stokes number.
+    Joseph {
+        /// Dry restitution [-].
+        dry_restitution: f64,
+        /// Coefficient of ln(x_c/x_0)/St [-].
+        coefficient: f64,
+        /// x_c / x_0 [-].
+        roughness_ratio: f64,
+        /// Critical Stokes number [-].
+        critical_stokes: f64,
+        /// Restitution below it [-].
+        low_restitution: f64,
+    },
+}
+
+/// Cohesion and friction that follow a time-temperature log (physics.md
+/// section 3): gamma(T) = a + b T, f(T) = a + b T, T linear in time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TemperatureProps {
+    /// (time [s], temperature [C]) pairs, increasing in time.
+    pub table: Vec<(f64, f64)>,
+    /// gamma(T) = .0 + .1 T [J/m^2], or None to keep it constant.
+    pub cohesion: Option<(f64, f64)>,
+    /// f(T) = .0 + .1 T [-], or None to keep it constant.
+    pub friction: Option<(f64, f64)>,
+}
+
+impl TemperatureProps {
+    /// Temperature at time `t` (held constant outside the table).
+    pub fn at(&self, t: f64) -> f64 {
+        let tab = &self.table;
+        if t <= tab[0].0 {
+            return tab[0].1;
+        }
+        for w in tab.windows(2) {
+            let ((t0, v0), (t1, v1)) = (w[0], w[1]);
+            if t <= t1 {
+                return if t1 > t0 { v0 + (v1 - v0) * (t - t0) / (t1 - t0) } else { v1 };
+            }
+        }
+        tab[tab.len() - 1].1
+    }
+}
+
 /// Contact laws (one sub-model per contact mode).
 #[derive(Debug, Clone)]
 pub struct ContactProps {
+    /// Normal sub-model.
+    pub normal: NormalModel,
     /// Normal coefficient of restitution e in (0, 1].
     pub restitution: f64,
+    /// Tangential restitution (sets the tangential damping) in (0, 1].
+    pub tangential_restitution: f64,
+    /// Wall adhesion and friction ratio c_r (gamma_wall = c_r gamma, f_wall = c_r f).
+    pub wall_ratio: f64,
+    /// Lubrication sub-model.
+    pub lubrication: Lubrication,
+    /// Temperature dependence, if any.
+    pub temperature: Option<TemperatureProps>,
     /// Particle-particle sliding friction coefficient [-].
     pub friction: f64,
     /// Particle-wall sliding friction coefficient [-].
@@ -205,6 +278,12 @@ pub struct Settings {
     pub output: OutputProps,
     /// Threads of the world's own pool (0: from RAYON_NUM_THREADS or the cores).
     pub threads: usize,
+    /// Dynamic viscosity of the fluid [Pa s] for lubrication in DEM-only runs
+    /// (a coupled run takes it from the fluid).
+    pub fluid_viscosity: f64,
+    /// Verlet skin [m]: neighbour lists hold pairs closer than the contact
+    /// distance plus this, rebuilt when a particle has moved half of it.
+    pub skin: f64,
 }
 
 fn positive(d: &Dict, key: &str, v: f64) -> Result<f64> {
@@ -289,17 +368,26 @@ impl Settings {
 
         let d = top.sub_dict("contact")?;
         d.check_keys(&[
-            "normalModel", "restitution", "friction", "wallFriction", "rollingFriction",
+            "normalModel", "normalStiffness", "tangentialStiffnessRatio", "restitution",
+            "tangentialRestitution", "friction", "wallFriction", "rollingFriction", "wallRatio",
             "cohesionModel", "cohesionEnergy", "wallCohesionEnergy", "cohesionRadius",
-            "overlapWarning",
+            "lubrication", "temperature", "overlapWarning",
         ])?;
-        d.selection_or("normalModel", &["hertz"], "hertz")?;
+        let normal = match d.selection_or("normalModel", &["hertz", "linear"], "hertz")?.as_str() {
+            "linear" => {
+                let k_n = positive(d, "normalStiffness", d.scalar("normalStiffness")?)?;
+                let ratio = positive(d, "tangentialStiffnessRatio", d.scalar_or("tangentialStiffnessRatio", 2.0 / 7.0)?)?;
+                NormalModel::Linear { k_n, k_t: ratio * k_n }
+            }
+            _ => NormalModel::Hertz,
+        };
+        let wall_ratio = in_range(d, "wallRatio", d.scalar_or("wallRatio", 1.0)?, 0.0, 1.0, "[0, 1]")?;
         let friction = d.scalar("friction")?;
         let cohesion = match d.selection_or("cohesionModel", &["none", "constant"], "none")?.as_str() {
             "constant" => {
                 let energy = d.scalar("cohesionEnergy")?;
                 in_range(d, "cohesionEnergy", energy, 0.0, f64::MAX, "[0, inf)")?;
-                let wall_energy = d.scalar_or("wallCohesionEnergy", energy)?;
+                let wall_energy = d.scalar_or("wallCohesionEnergy", wall_ratio * energy)?;
                 in_range(d, "wallCohesionEnergy", wall_energy, 0.0, f64::MAX, "[0, inf)")?;
                 let radius =
                     match d.selection_or("cohesionRadius", &["effective", "particle"], "particle")?.as_str() {
@@ -310,10 +398,65 @@ impl Settings {
             }
             _ => CohesionModel::None,
         };
+        let lubrication = match d.sub_dict_opt("lubrication") {
+            None => Lubrication::None,
+            Some(l) => {
+                l.check_keys(&["model", "dryRestitution", "coefficient", "roughnessRatio", "criticalStokes", "lowRestitution"])?;
+                match l.selection("model", &["none", "joseph"])?.as_str() {
+                    "joseph" => Lubrication::Joseph {
+                        dry_restitution: in_range(l, "dryRestitution", l.scalar_or("dryRestitution", 0.8)?, 1e-6, 1.0, "(0, 1]")?,
+                        coefficient: positive(l, "coefficient", l.scalar_or("coefficient", 1.8)?)?,
+                        roughness_ratio: in_range(l, "roughnessRatio", l.scalar_or("roughnessRatio", 1e-3)?, 1e-12, 1.0, "(0, 1]")?,
+                        critical_stokes: positive(l, "criticalStokes", l.scalar_or("criticalStokes", 17.0)?)?,
+                        low_restitution: in_range(l, "lowRestitution", l.scalar_or("lowRestitution", 0.05)?, 1e-6, 1.0, "(0, 1]")?,
+                    },
+                    _ => Lubrication::None,
+                }
+            }
+        };
+        let temperature = match d.sub_dict_opt("temperature") {
+            None => None,
+            Some(t) => {
+                t.check_keys(&["table", "cohesionEnergy", "friction"])?;
+                let table = t.scalar_pairs("table")?;
+                if table.is_empty() || table.windows(2).any(|w| w[1].0 < w[0].0) {
+                    return Err(DemError::Input(format!(
+                        "{}, dictionary 'contact/temperature': 'table' must hold (time temperature) pairs in increasing time",
+                        t.source()
+                    )));
+                }
+                let pair = |key: &str| -> Result<Option<(f64, f64)>> {
+                    if !t.contains(key) {
+                        return Ok(None);
+                    }
+                    let v = t.scalar_pairs(key).ok().filter(|v| v.len() == 1);
+                    match v {
+                        Some(v) => Ok(Some(v[0])),
+                        None => {
+                            let tok = t.tokens(key)?;
+                            match tok {
+                                [crate::dict::Token::List(l)] if l.len() == 2 => match (&l[0], &l[1]) {
+                                    (crate::dict::Token::Number(a), crate::dict::Token::Number(b)) => Ok(Some((*a, *b))),
+                                    _ => Err(DemError::Input(format!("{}, dictionary 'contact/temperature': '{key}' must be (a b) for a + b T", t.source()))),
+                                },
+                                _ => Err(DemError::Input(format!("{}, dictionary 'contact/temperature': '{key}' must be (a b) for a + b T", t.source()))),
+                            }
+                        }
+                    }
+                };
+                Some(TemperatureProps { table, cohesion: pair("cohesionEnergy")?, friction: pair("friction")? })
+            }
+        };
+        let restitution = in_range(d, "restitution", d.scalar("restitution")?, 1e-6, 1.0, "(0, 1]")?;
         let contact = ContactProps {
-            restitution: in_range(d, "restitution", d.scalar("restitution")?, 1e-6, 1.0, "(0, 1]")?,
+            normal,
+            restitution,
+            tangential_restitution: in_range(d, "tangentialRestitution", d.scalar_or("tangentialRestitution", restitution)?, 1e-6, 1.0, "(0, 1]")?,
+            wall_ratio,
+            lubrication,
+            temperature,
             friction: in_range(d, "friction", friction, 0.0, f64::MAX, "[0, inf)")?,
-            wall_friction: in_range(d, "wallFriction", d.scalar_or("wallFriction", friction)?, 0.0, f64::MAX, "[0, inf)")?,
+            wall_friction: in_range(d, "wallFriction", d.scalar_or("wallFriction", wall_ratio * friction)?, 0.0, f64::MAX, "[0, inf)")?,
             rolling_friction: in_range(d, "rollingFriction", d.scalar_or("rollingFriction", 0.0)?, 0.0, f64::MAX, "[0, inf)")?,
             cohesion,
             overlap_warning: positive(d, "overlapWarning", d.scalar_or("overlapWarning", 0.5)?)?,
@@ -430,6 +573,13 @@ impl Settings {
             return Err(DemError::Input(format!("{}: 'threads {}' must be 0 (automatic) or positive", top.source(), threads)));
         }
 
+        let skin = match top.sub_dict_opt("neighbourList") {
+            Some(n) => {
+                n.check_keys(&["skin"])?;
+                positive(n, "skin", n.scalar_or("skin", 0.25 * particles.diameter)?)?
+            }
+            None => 0.25 * particles.diameter,
+        };
         Ok(Settings {
             source: path.to_path_buf(),
             particles,
@@ -441,6 +591,8 @@ impl Settings {
             coupling,
             output,
             threads: threads as usize,
+            fluid_viscosity: top.scalar_or("fluidViscosity", 1e-3)?,
+            skin,
         })
     }
 

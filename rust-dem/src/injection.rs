@@ -74,6 +74,13 @@ impl Injector {
         })
     }
 
+    /// True when particles are due over (t, t + dt] (the caller must then
+    /// expect the particle indices to change).
+    pub fn due(&self, t: f64, dt: f64) -> bool {
+        let (t0, t1) = (t.max(self.props.start_time), (t + dt).min(self.props.end_time));
+        self.state.owed + self.props.rate * (t1 - t0).max(0.0) >= 1.0
+    }
+
     /// Insert the particles due over (t, t + dt]. `fluid_u` gives the fluid
     /// velocity of a cell; `next_id` is advanced for each new particle.
     #[allow(clippy::too_many_arguments)]

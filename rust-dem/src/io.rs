@@ -1,7 +1,7 @@
 //! Files: the restart state and the particles as VTK in each written time
 //! directory (`<time>/dem/`), and the DEM time series under `postProcessing/dem/`.
 
-use crate::Vec3;
+use crate::contact::History;
 use crate::error::{DemError, Result};
 use crate::injection::InjectorState;
 use crate::particles::Particles;
@@ -19,12 +19,14 @@ struct State {
     time: f64,
     next_id: u64,
     particles: Particles,
-    history: Vec<(u64, u64, Vec3)>,
+    history: Vec<(u64, u64, History)>,
+    /// Positions the neighbour list was built from (same order as particles).
+    list_build: Vec<crate::Vec3>,
     injector: Option<InjectorState>,
     stats: Stats,
 }
 
-const FORMAT: &str = "rust-dem state 1";
+const FORMAT: &str = "rust-dem state 2";
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> DemError {
     DemError::Io(format!("{}: {e}", path.display()))
@@ -35,7 +37,7 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> DemError {
 /// a crash while writing never leaves a half-written state behind.
 pub fn write_state(world: &World, dir: &Path) -> Result<()> {
     fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    let mut history: Vec<(u64, u64, Vec3)> = world.history.iter().map(|(k, v)| (k.0, k.1, *v)).collect();
+    let mut history: Vec<(u64, u64, History)> = world.contacts.active(&world.particles).into_iter().map(|(k, v)| (k.0, k.1, v)).collect();
     history.sort_by_key(|h| (h.0, h.1));
     let state = State {
         format: FORMAT.into(),
@@ -43,6 +45,7 @@ pub fn write_state(world: &World, dir: &Path) -> Result<()> {
         next_id: world.next_id,
         particles: world.particles.clone(),
         history,
+        list_build: world.contacts.build_positions().to_vec(),
         injector: world.injector.as_ref().map(|i| i.state.clone()),
         stats: world.stats.clone(),
     };
@@ -68,7 +71,9 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
     world.time = s.time;
     world.next_id = s.next_id;
     world.particles = s.particles;
-    world.history = s.history.into_iter().map(|(a, b, v)| ((a, b), v)).collect();
+    world.contacts = Default::default();
+    world.contacts.pending = s.history.into_iter().map(|(a, b, v)| ((a, b), v)).collect();
+    world.contacts.restore_build = Some(s.list_build);
     world.stats = s.stats;
     match (world.injector.as_mut(), s.injector) {
         (Some(inj), Some(st)) => inj.state = st,

@@ -1,7 +1,13 @@
 //! Broad phase: a cell list (uniform bins) over the domain, periodic where
-//! the domain is, giving the candidate pairs closer than a cut-off.
+//! the domain is, giving the candidate pairs closer than a cut-off; and the
+//! Verlet neighbour list built from it, with the contact history of every
+//! pair and wall contact kept across rebuilds by stable particle ids.
 
 use crate::Vec3;
+use crate::contact::History;
+use crate::particles::Particles;
+use crate::walls::Walls;
+use std::collections::HashMap;
 
 /// Periodic box: which axes are periodic and their lengths.
 #[derive(Debug, Clone, Copy)]
@@ -158,6 +164,207 @@ impl CellList {
             }
         }
     }
+}
+
+/// Key of a contact's history: (smaller id, larger id) for a pair, with the
+/// history as seen from the smaller id; (id, WALL | triangle) for a wall.
+pub type ContactKey = (u64, u64);
+
+/// Marks wall partners in a [`ContactKey`].
+pub const WALL: u64 = 1 << 63;
+
+/// One candidate wall triangle of a particle, with its contact history and
+/// the scratch of the current step.
+#[derive(Debug, Clone, Copy)]
+pub struct WallSlot {
+    /// Triangle index in [`Walls`].
+    pub tri: u32,
+    /// Contact history (default: not in contact).
+    pub hist: History,
+    /// Closest point of the triangle this step [m].
+    pub closest: Vec3,
+    /// Overlap this step [m] (<= 0: no contact).
+    pub overlap: f64,
+}
+
+/// Verlet list: every pair closer than the contact distance plus the skin,
+/// stored by the smaller index (CSR), with a reverse index for gathering the
+/// forces on the larger one; and the candidate wall triangles per particle.
+#[derive(Debug, Default)]
+pub struct NeighbourList {
+    /// First pair of particle i (n + 1 entries).
+    pub start: Vec<u32>,
+    /// Smaller index of each pair.
+    pub pi: Vec<u32>,
+    /// Larger index of each pair.
+    pub pj: Vec<u32>,
+    /// History of each pair, as seen from `pi`.
+    pub hist: Vec<History>,
+    /// For particle j: offsets into `rev` (n + 1 entries).
+    pub rev_start: Vec<u32>,
+    /// Pairs in which the particle is `pj`.
+    pub rev: Vec<u32>,
+    /// Candidate wall triangles per particle.
+    pub walls: Vec<Vec<WallSlot>>,
+    /// Positions at the last build.
+    x_build: Vec<Vec3>,
+    /// False when the list must be rebuilt (particles added, removed, read).
+    pub valid: bool,
+    /// Histories read from a restart, applied at the next build.
+    pub pending: HashMap<ContactKey, History>,
+    /// Build positions read from a restart: the first build after it uses
+    /// them, so that the list (and the order of its force sums) is exactly
+    /// the one of the run that wrote the state.
+    pub restore_build: Option<Vec<Vec3>>,
+    /// Number of builds so far.
+    pub builds: u64,
+    cells: CellList,
+    scratch: Vec<(u32, u32)>,
+}
+
+impl NeighbourList {
+    /// True when some particle moved more than half the skin since the build.
+    pub fn needs_rebuild(&self, pos: &[Vec3], skin: f64, per: &Periodicity) -> bool {
+        if !self.valid || self.x_build.len() != pos.len() {
+            return true;
+        }
+        let lim2 = 0.25 * skin * skin;
+        pos.iter().zip(&self.x_build).any(|(x, x0)| per.separation(x, x0).norm_squared() > lim2)
+    }
+
+    /// Histories of the contacts active now, by key.
+    pub fn active(&self, p: &Particles) -> HashMap<ContactKey, History> {
+        let mut map = self.pending.clone();
+        if self.x_build.len() != p.len() {
+            // Indices are stale (particles were added or removed since the
+            // build): the lists were invalidated and their ids taken already.
+            return map;
+        }
+        for (k, h) in self.hist.iter().enumerate() {
+            if h.damping >= 0.0 {
+                let (a, b) = (p.id[self.pi[k] as usize], p.id[self.pj[k] as usize]);
+                map.insert(if a < b { (a, b) } else { (b, a) }, if a < b { *h } else { h.mirrored() });
+            }
+        }
+        for (i, slots) in self.walls.iter().enumerate() {
+            for s in slots {
+                if s.hist.damping >= 0.0 {
+                    map.insert((p.id[i], WALL | s.tri as u64), s.hist);
+                }
+            }
+        }
+        map
+    }
+
+    /// Keep the active histories by id before the particle indices change
+    /// (removal, insertion); the next build restores them.
+    pub fn invalidate(&mut self, p: &Particles) {
+        if self.valid {
+            self.pending = self.active(p);
+        }
+        self.valid = false;
+    }
+
+    /// Positions the list was built from (for the restart state).
+    pub fn build_positions(&self) -> &[Vec3] {
+        &self.x_build
+    }
+
+    /// Sort the particles spatially and rebuild the lists; histories follow
+    /// their contacts by particle id.
+    pub fn rebuild(&mut self, p: &mut Particles, walls: &Walls, skin: f64, per: &Periodicity) {
+        let known = if self.valid { self.active(p) } else { std::mem::take(&mut self.pending) };
+        self.pending.clear();
+        let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
+        let cutoff = 2.0 * r_max + skin;
+        let mut build_pos = match self.restore_build.take() {
+            Some(x) if x.len() == p.len() => x,
+            _ => p.pos.clone(),
+        };
+        let order = spatial_order(&build_pos, cutoff);
+        p.permute(&order);
+        build_pos = order.iter().map(|&i| build_pos[i as usize]).collect();
+        let n = p.len();
+
+        self.cells.pairs(&build_pos, cutoff, per, &mut self.scratch);
+        // Keep only pairs within their own contact distance plus the skin.
+        let (pos, rad) = (&build_pos, &p.radius);
+        self.scratch.retain(|&(i, j)| {
+            let (i, j) = (i as usize, j as usize);
+            let lim = rad[i] + rad[j] + skin;
+            per.separation(&pos[i], &pos[j]).norm_squared() < lim * lim
+        });
+        self.pi.clear();
+        self.pj.clear();
+        self.hist.clear();
+        self.start.clear();
+        self.start.resize(n + 1, 0);
+        let mut count_j = vec![0u32; n + 1];
+        for &(i, j) in &self.scratch {
+            self.pi.push(i);
+            self.pj.push(j);
+            self.start[i as usize + 1] += 1;
+            count_j[j as usize + 1] += 1;
+            let (a, b) = (p.id[i as usize], p.id[j as usize]);
+            let h = if a < b { known.get(&(a, b)).copied() } else { known.get(&(b, a)).map(|h| h.mirrored()) };
+            self.hist.push(h.unwrap_or_default());
+        }
+        for i in 0..n {
+            self.start[i + 1] += self.start[i];
+            count_j[i + 1] += count_j[i];
+        }
+        self.rev_start = count_j.clone();
+        self.rev.clear();
+        self.rev.resize(self.pi.len(), 0);
+        for (k, &j) in self.pj.iter().enumerate() {
+            let slot = &mut count_j[j as usize];
+            self.rev[*slot as usize] = k as u32;
+            *slot += 1;
+        }
+
+        self.walls.clear();
+        self.walls.resize_with(n, Vec::new);
+        for i in 0..n {
+            let x = build_pos[i];
+            let reach = p.radius[i] + skin;
+            for &t in walls.candidates(&x) {
+                if (x - walls.triangles[t].closest_point(&x)).norm_squared() < reach * reach {
+                    let hist = known.get(&(p.id[i], WALL | t as u64)).copied().unwrap_or_default();
+                    self.walls[i].push(WallSlot { tri: t as u32, hist, closest: Vec3::zeros(), overlap: 0.0 });
+                }
+            }
+        }
+        self.x_build = build_pos;
+        self.valid = true;
+        self.builds += 1;
+    }
+}
+
+/// A permutation that sorts particles by the bins of a grid of spacing `h`,
+/// with the longest axis of the particle cloud varying slowest, so that
+/// particles near in space are near in memory (random memory order was
+/// measured 6x slower for the pair forces).
+pub fn spatial_order(pos: &[Vec3], h: f64) -> Vec<u32> {
+    if pos.is_empty() {
+        return Vec::new();
+    }
+    let mut lo = Vec3::repeat(f64::MAX);
+    let mut hi = Vec3::repeat(f64::MIN);
+    for p in pos {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    let ext = hi - lo;
+    let mut axes = [0usize, 1, 2];
+    axes.sort_by(|&a, &b| ext[b].partial_cmp(&ext[a]).unwrap_or(std::cmp::Ordering::Equal));
+    let n: Vec<u64> = (0..3).map(|a| ((ext[a] / h) as u64).clamp(0, 1 << 20) + 1).collect();
+    let key = |p: &Vec3| -> u64 {
+        let b = |a: usize| (((p[a] - lo[a]) / h) as u64).min(n[a] - 1);
+        (b(axes[0]) * n[axes[1]] + b(axes[1])) * n[axes[2]] + b(axes[2])
+    };
+    let mut order: Vec<u32> = (0..pos.len() as u32).collect();
+    order.sort_by_key(|&i| (key(&pos[i as usize]), i));
+    order
 }
 
 #[cfg(test)]

@@ -72,6 +72,23 @@ impl Particles {
         keep(&mut self.cell, remove);
     }
 
+    /// Reorder all arrays: the particle at `order[k]` moves to index k.
+    pub fn permute(&mut self, order: &[u32]) {
+        fn apply<T: Clone>(v: &mut Vec<T>, order: &[u32]) {
+            let old = std::mem::take(v);
+            v.extend(order.iter().map(|&i| old[i as usize].clone()));
+        }
+        apply(&mut self.id, order);
+        apply(&mut self.pos, order);
+        apply(&mut self.vel, order);
+        apply(&mut self.omega, order);
+        apply(&mut self.radius, order);
+        apply(&mut self.mass, order);
+        apply(&mut self.force, order);
+        apply(&mut self.torque, order);
+        apply(&mut self.cell, order);
+    }
+
     /// Moment of inertia of particle `i`, solid sphere: I = 2/5 m r^2 [kg m^2].
     pub fn inertia(&self, i: usize) -> f64 {
         0.4 * self.mass[i] * self.radius[i] * self.radius[i]

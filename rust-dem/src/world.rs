@@ -2,25 +2,19 @@
 //! and the one `evolve` function that puts the stages of a step in order.
 
 use crate::Vec3;
-use crate::config::{FluidForces, Settings};
-use crate::contact::{ContactGeometry, ContactLaw};
+use crate::config::Settings;
+use crate::contact::ContactLaw;
 use crate::coupling::{self, ExchangeSums, VolumeBalance};
 use crate::error::{DemError, Result};
 use crate::fluid::{self, FluidAtParticle, FluidProps};
+use crate::forces::{self, ForceInputs, PairScratch};
 use crate::injection::Injector;
 use crate::mesh::{FoamMesh, Location};
-use crate::neighbour::{CellList, Periodicity};
+use crate::neighbour::{NeighbourList, Periodicity};
 use crate::particles::Particles;
 use crate::walls::Walls;
-use std::collections::HashMap;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-
-/// Key of a contact's history: (id_i, id_j) for a pair with id_i < id_j, or
-/// (id_i, WALL | triangle) for a wall contact.
-pub type ContactKey = (u64, u64);
-
-/// Marks wall partners in a [`ContactKey`].
-pub const WALL: u64 = 1 << 63;
 
 /// Running totals and the figures of the last step.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
@@ -57,8 +51,8 @@ pub struct World {
     pub time: f64,
     /// Statistics.
     pub stats: Stats,
-    /// Tangential spring of each active contact.
-    pub history: HashMap<ContactKey, Vec3>,
+    /// Neighbour list with the contact histories.
+    pub contacts: NeighbourList,
     /// Next particle id.
     pub next_id: u64,
     /// Injector, if injection is on.
@@ -74,9 +68,9 @@ pub struct World {
     solid: Vec<f64>,
     alpha: Vec<f64>,
     satellites: Vec<Vec3>,
-    cell_list: CellList,
-    pairs: Vec<(u32, u32)>,
+    scratch: PairScratch,
     overlap_warned: bool,
+    pool: rayon::ThreadPool,
 }
 
 /// Mesh-derived state, available once the mesh is set.
@@ -114,12 +108,21 @@ impl World {
     pub fn new(settings: Settings, gravity: Vec3, case_dir: &Path) -> Result<World> {
         let dem_dt = settings.dem_time_step()?;
         let laws = ContactLaw::from_settings(&settings);
+        let threads = match settings.threads {
+            0 => std::env::var("RAYON_NUM_THREADS").ok().and_then(|v| v.parse().ok()).unwrap_or(0),
+            n => n,
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|k| format!("rust-dem-{k}"))
+            .build()
+            .map_err(|e| DemError::Input(format!("cannot start {threads} DEM threads: {e}")))?;
         Ok(World {
             case_dir: case_dir.to_path_buf(),
             particles: Particles::default(),
             time: 0.0,
             stats: Stats::default(),
-            history: HashMap::new(),
+            contacts: NeighbourList::default(),
             next_id: 0,
             injector: None,
             dem_dt,
@@ -132,9 +135,9 @@ impl World {
             solid: Vec::new(),
             alpha: Vec::new(),
             satellites: coupling::satellite_points(),
-            cell_list: CellList::default(),
-            pairs: Vec::new(),
+            scratch: PairScratch::default(),
             overlap_warned: false,
+            pool,
             settings,
         })
     }
@@ -148,7 +151,7 @@ impl World {
             None => mesh.patches.iter().filter(|p| p.kind == "wall").map(|p| p.name.clone()).collect(),
         };
         let r = self.settings.particles.radius();
-        let walls = Walls::from_mesh(&mesh, &names, r, &src)?;
+        let walls = Walls::from_mesh(&mesh, &names, r + self.settings.skin, &src)?;
         let (lo, hi) = mesh.bounds;
         let per = Periodicity { lo, len: hi - lo, axes: self.settings.periodic };
         for k in 0..3 {
@@ -228,6 +231,8 @@ impl World {
             }
         }
         self.fluid_props = FluidProps { rho, mu: rho * nu, g: self.gravity };
+        self.laws.0.viscosity = rho * nu;
+        self.laws.1.viscosity = rho * nu;
         Ok(())
     }
 
@@ -251,16 +256,22 @@ impl World {
         self.sums.reset(geo.mesh.n_cells());
         self.stats.max_overlap_ratio = 0.0;
         self.stats.substeps = n_sub;
+        self.apply_temperature();
 
         if let Some(inj) = self.injector.as_mut() {
             let r = self.settings.particles.radius();
             let m = self.settings.particles.mass();
             let fluid = &self.fluid;
+            // Indices change when particles are added: keep the contact
+            // histories by id first.
+            if inj.due(self.time, dt) {
+                self.contacts.invalidate(&self.particles);
+            }
             let placed = inj.inject(self.time, dt, &mut self.particles, &geo.mesh, &geo.walls, &geo.per, (r, m), &|c| fluid[c].u, &mut self.next_id);
             self.stats.injected += placed as u64;
             if placed > 0 {
                 // New particles get their forces before the first half kick.
-                self.compute_forces(geo, h);
+                self.compute_forces(geo, 0.0);
             }
         }
 
@@ -303,142 +314,104 @@ impl World {
         }
     }
 
+    /// Cohesion and friction at the temperature of the current time
+    /// (physics.md section 3); wall adhesion stays at c_r gamma(T_0).
+    fn apply_temperature(&mut self) {
+        let Some(tp) = &self.settings.contact.temperature else { return };
+        let temp = tp.at(self.time);
+        let c_r = self.settings.contact.wall_ratio;
+        if let Some((a, b)) = tp.cohesion {
+            self.laws.0.cohesion_energy = (a + b * temp).max(0.0);
+            self.laws.1.cohesion_energy = (c_r * (a + b * tp.table[0].1)).max(0.0);
+        }
+        if let Some((a, b)) = tp.friction {
+            self.laws.0.friction = (a + b * temp).max(0.0);
+            self.laws.1.friction = (c_r * (a + b * temp)).max(0.0);
+        }
+    }
+
+    /// Velocity half step v += h/2 F/m, omega += h/2 T/I.
     fn kick(&mut self, h: f64) {
         let p = &mut self.particles;
-        for i in 0..p.len() {
-            p.vel[i] += p.force[i] * (h / p.mass[i]);
-            p.omega[i] += p.torque[i] * (h / (0.4 * p.mass[i] * p.radius[i] * p.radius[i]));
-        }
+        let (force, torque, mass, radius) = (&p.force, &p.torque, &p.mass, &p.radius);
+        self.pool.install(|| {
+            p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).enumerate().for_each(|(i, (v, w))| {
+                *v += force[i] * (h / mass[i]);
+                *w += torque[i] * (h / (0.4 * mass[i] * radius[i] * radius[i]));
+            });
+        });
     }
 
     /// Move, wrap across periodic planes, find the new cells and remove the
     /// particles that left through an outflow patch.
     fn drift(&mut self, geo: &Geometry, h: f64) -> Result<()> {
         let p = &mut self.particles;
-        let mut remove = vec![false; p.len()];
-        let mut any = false;
-        for i in 0..p.len() {
-            let v = p.vel[i];
-            p.pos[i] += v * h;
-            geo.per.wrap(&mut p.pos[i]);
-            match geo.mesh.locate(&p.pos[i], p.cell[i]) {
-                Location::Cell(c) => p.cell[i] = c,
-                Location::Outside { face } => {
-                    let patch = geo.mesh.patch_of_face(face);
-                    if patch.is_some_and(|k| geo.outflow[k]) {
-                        self.stats.removed += 1;
-                    } else {
-                        let name = patch.map(|k| geo.mesh.patches[k].name.as_str()).unwrap_or("?");
-                        eprintln!(
-                            "rust-dem: warning: particle {} left the mesh through patch '{}' at t = {} s \
-                             (x = {:?}); removed. The DEM step may be too large for its speed.",
-                            p.id[i], name, self.time, p.pos[i].as_slice()
-                        );
-                        self.stats.lost += 1;
+        let vel = &p.vel;
+        // Cells are found in parallel; None marks a particle that left the mesh.
+        let exits: Vec<(usize, usize)> = self.pool.install(|| {
+            p.pos
+                .par_iter_mut()
+                .zip(p.cell.par_iter_mut())
+                .enumerate()
+                .filter_map(|(i, (x, c))| {
+                    *x += vel[i] * h;
+                    geo.per.wrap(x);
+                    match geo.mesh.locate(x, *c) {
+                        Location::Cell(nc) => {
+                            *c = nc;
+                            None
+                        }
+                        Location::Outside { face } => Some((i, face)),
                     }
-                    remove[i] = true;
-                    any = true;
-                }
+                })
+                .collect()
+        });
+        if exits.is_empty() {
+            return Ok(());
+        }
+        let mut remove = vec![false; p.len()];
+        for &(i, face) in &exits {
+            let patch = geo.mesh.patch_of_face(face);
+            if patch.is_some_and(|k| geo.outflow[k]) {
+                self.stats.removed += 1;
+            } else {
+                let name = patch.map(|k| geo.mesh.patches[k].name.as_str()).unwrap_or("?");
+                eprintln!(
+                    "rust-dem: warning: particle {} left the mesh through patch '{}' at t = {} s \
+                     (x = {:?}); removed. The DEM step may be too large for its speed.",
+                    p.id[i], name, self.time, p.pos[i].as_slice()
+                );
+                self.stats.lost += 1;
             }
+            remove[i] = true;
         }
-        if any {
-            p.retain(&remove);
-        }
+        self.contacts.invalidate(p);
+        p.retain(&remove);
         Ok(())
     }
 
-    /// Gravity, fluid and contact forces at the current positions.
+    /// Gravity, fluid and contact forces at the current positions; the
+    /// neighbour list is rebuilt first when particles moved far enough.
     fn compute_forces(&mut self, geo: &Geometry, h: f64) {
-        let forces: FluidForces = self.settings.coupling.forces;
-        let p = &mut self.particles;
-        for i in 0..p.len() {
-            let f = fluid::fluid_force(&forces, &self.fluid[p.cell[i]], &p.vel[i], p.radius[i], &self.fluid_props);
-            let u = self.fluid[p.cell[i]].u;
-            p.force[i] = self.gravity * p.mass[i] + f.pressure + (u - p.vel[i]) * f.beta + f.explicit;
-            p.torque[i] = Vec3::zeros();
+        let skin = self.settings.skin;
+        if self.contacts.needs_rebuild(&self.particles.pos, skin, &geo.per) {
+            self.contacts.rebuild(&mut self.particles, &geo.walls, skin, &geo.per);
         }
-
-        let mut new_history = HashMap::with_capacity(self.history.len() + 16);
-        let mut max_ratio = self.stats.max_overlap_ratio;
-        let cutoff = 2.0 * p.radius.iter().cloned().fold(0.0, f64::max);
-        self.cell_list.pairs(&p.pos, cutoff, &geo.per, &mut self.pairs);
-        let (pp, pw) = self.laws;
-        for &(i, j) in &self.pairs {
-            let (i, j) = (i as usize, j as usize);
-            let d = geo.per.separation(&p.pos[i], &p.pos[j]);
-            let dist = d.norm();
-            let overlap = p.radius[i] + p.radius[j] - dist;
-            if overlap <= 0.0 {
-                continue;
-            }
-            // Coincident centres: any normal will do, and no 0/0.
-            let n = if dist > 1e-12 * p.radius[i] { d / dist } else { Vec3::x() };
-            let (ri, rj) = (p.radius[i], p.radius[j]);
-            let v_rel = (p.vel[i] + p.omega[i].cross(&(-n * ri))) - (p.vel[j] + p.omega[j].cross(&(n * rj)));
-            let g = ContactGeometry {
-                normal: n,
-                overlap,
-                v_rel,
-                omega_rel: p.omega[i] - p.omega[j],
-                r_eff: ri * rj / (ri + rj),
-                m_eff: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
-                r_i: ri,
-            };
-            let key = if p.id[i] < p.id[j] { (p.id[i], p.id[j]) } else { (p.id[j], p.id[i]) };
-            // The spring is stored as seen from the smaller id.
-            let sign = if p.id[i] < p.id[j] { 1.0 } else { -1.0 };
-            let mut xi = self.history.get(&key).map_or(Vec3::zeros(), |x| x * sign);
-            let c = pp.force(&g, &mut xi, h);
-            new_history.insert(key, xi * sign);
-            p.force[i] += c.force;
-            p.force[j] -= c.force;
-            p.torque[i] += c.tangential_torque(&n, ri, overlap) + c.rolling;
-            p.torque[j] += c.tangential_torque(&n, rj, overlap) - c.rolling;
-            max_ratio = max_ratio.max(overlap / ri.min(rj));
-        }
-
-        let mut contacts_here: Vec<Vec3> = Vec::with_capacity(4);
-        for i in 0..p.len() {
-            let x = p.pos[i];
-            let r = p.radius[i];
-            contacts_here.clear();
-            for &t in geo.walls.candidates(&x) {
-                let tri = &geo.walls.triangles[t];
-                let q = tri.closest_point(&x);
-                let d = x - q;
-                let dist = d.norm();
-                let overlap = r - dist;
-                if overlap <= 0.0 {
-                    continue;
-                }
-                // Neighbouring triangles of one flat face, or the two faces at
-                // an edge, share the closest point: count that contact once.
-                if contacts_here.iter().any(|c| (c - q).norm() < 1e-9 * r) {
-                    continue;
-                }
-                contacts_here.push(q);
-                let n = if dist > 1e-12 * r { d / dist } else { tri.normal };
-                let g = ContactGeometry {
-                    normal: n,
-                    overlap,
-                    v_rel: p.vel[i] + p.omega[i].cross(&(-n * r)),
-                    omega_rel: p.omega[i],
-                    r_eff: r,
-                    m_eff: p.mass[i],
-                    r_i: r,
-                };
-                let key = (p.id[i], WALL | t as u64);
-                let mut xi = self.history.get(&key).copied().unwrap_or_else(Vec3::zeros);
-                let c = pw.force(&g, &mut xi, h);
-                new_history.insert(key, xi);
-                p.force[i] += c.force;
-                p.torque[i] += c.tangential_torque(&n, r, overlap) + c.rolling;
-                max_ratio = max_ratio.max(overlap / r);
-            }
-        }
-        self.stats.contacts = new_history.len();
-        self.stats.max_overlap_ratio = max_ratio;
-        self.history = new_history;
+        let inp = ForceInputs {
+            pp: &self.laws.0,
+            pw: &self.laws.1,
+            walls: &geo.walls,
+            per: &geo.per,
+            gravity: self.gravity,
+            forces: self.settings.coupling.forces,
+            fluid: &self.fluid,
+            fluid_props: &self.fluid_props,
+            dt: h,
+        };
+        let (p, list, scratch) = (&mut self.particles, &mut self.contacts, &mut self.scratch);
+        let st = self.pool.install(|| forces::evaluate(p, list, scratch, &inp));
+        self.stats.contacts = st.contacts;
+        self.stats.max_overlap_ratio = self.stats.max_overlap_ratio.max(st.max_overlap_ratio);
     }
 
     fn accumulate_exchange(&mut self) {

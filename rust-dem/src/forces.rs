@@ -1,0 +1,216 @@
+//! Narrow phase and force evaluation over the neighbour list: pair contacts
+//! (in parallel over pairs), then per particle (in parallel over particles)
+//! gravity, fluid forces, wall contacts and the gather of its pair forces in
+//! a fixed order, so that results do not depend on the number of threads.
+
+use crate::Vec3;
+use crate::config::FluidForces;
+use crate::contact::{ContactForce, ContactGeometry, ContactLaw, History};
+use crate::fluid::{self, FluidAtParticle, FluidProps};
+use crate::neighbour::{NeighbourList, Periodicity, WallSlot};
+use crate::particles::Particles;
+use crate::walls::Walls;
+use rayon::prelude::*;
+
+/// Per-pair results of one evaluation (scratch owned by the world).
+#[derive(Debug, Default)]
+pub struct PairScratch {
+    /// Force on the smaller index [N].
+    pub force: Vec<Vec3>,
+    /// Torque on the smaller index [N m].
+    pub torque_i: Vec<Vec3>,
+    /// Torque on the larger index [N m].
+    pub torque_j: Vec<Vec3>,
+}
+
+/// Everything the force evaluation reads besides the particles.
+pub struct ForceInputs<'a> {
+    /// Particle-particle law.
+    pub pp: &'a ContactLaw,
+    /// Particle-wall law.
+    pub pw: &'a ContactLaw,
+    /// Wall triangles.
+    pub walls: &'a Walls,
+    /// Periodic box.
+    pub per: &'a Periodicity,
+    /// Gravity [m/s^2].
+    pub gravity: Vec3,
+    /// Fluid forces switched on.
+    pub forces: FluidForces,
+    /// Fluid state per cell.
+    pub fluid: &'a [FluidAtParticle],
+    /// Fluid properties.
+    pub fluid_props: &'a FluidProps,
+    /// Step [s] (advances the tangential springs).
+    pub dt: f64,
+}
+
+/// Contact statistics of one evaluation.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ContactStats {
+    /// Active contacts (pairs and walls).
+    pub contacts: usize,
+    /// Largest overlap / radius.
+    pub max_overlap_ratio: f64,
+}
+
+/// Compute all forces and torques into `p.force`, `p.torque`. The model
+/// combination is dispatched once here; the loops are compiled for it.
+pub fn evaluate(p: &mut Particles, list: &mut NeighbourList, scratch: &mut PairScratch, inp: &ForceInputs<'_>) -> ContactStats {
+    let cohesion = inp.pp.cohesion_energy > 0.0 || inp.pw.cohesion_energy > 0.0;
+    let rolling = inp.pp.rolling > 0.0 || inp.pw.rolling > 0.0;
+    match (cohesion, rolling) {
+        (false, false) => evaluate_with::<false, false>(p, list, scratch, inp),
+        (true, false) => evaluate_with::<true, false>(p, list, scratch, inp),
+        (false, true) => evaluate_with::<false, true>(p, list, scratch, inp),
+        (true, true) => evaluate_with::<true, true>(p, list, scratch, inp),
+    }
+}
+
+fn evaluate_with<const COH: bool, const ROLL: bool>(
+    p: &mut Particles,
+    list: &mut NeighbourList,
+    scratch: &mut PairScratch,
+    inp: &ForceInputs<'_>,
+) -> ContactStats {
+    let n_pairs = list.pi.len();
+    scratch.force.resize(n_pairs, Vec3::zeros());
+    scratch.torque_i.resize(n_pairs, Vec3::zeros());
+    scratch.torque_j.resize(n_pairs, Vec3::zeros());
+
+    // --- Pair contacts, one task per pair (each writes its own slot).
+    let (pos, vel, omega, radius, mass) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass);
+    let (pi, pj) = (&list.pi, &list.pj);
+    let pair_stats = list
+        .hist
+        .par_iter_mut()
+        .zip(scratch.force.par_iter_mut())
+        .zip(scratch.torque_i.par_iter_mut())
+        .zip(scratch.torque_j.par_iter_mut())
+        .enumerate()
+        .map(|(k, (((h, f), ti), tj))| {
+            let (i, j) = (pi[k] as usize, pj[k] as usize);
+            let d = inp.per.separation(&pos[i], &pos[j]);
+            let (ri, rj) = (radius[i], radius[j]);
+            let dist2 = d.norm_squared();
+            let reach = ri + rj;
+            if dist2 >= reach * reach {
+                *h = History::default();
+                *f = Vec3::zeros();
+                *ti = Vec3::zeros();
+                *tj = Vec3::zeros();
+                return (0usize, 0.0f64);
+            }
+            let dist = dist2.sqrt();
+            let overlap = reach - dist;
+            // Coincident centres: any normal will do, and no 0/0.
+            let n = if dist > 1e-12 * ri { d / dist } else { Vec3::x() };
+            let v_rel = (vel[i] + omega[i].cross(&(-n * ri))) - (vel[j] + omega[j].cross(&(n * rj)));
+            let g = ContactGeometry {
+                normal: n,
+                overlap,
+                v_rel,
+                omega_rel: omega[i] - omega[j],
+                r_eff: ri * rj / (ri + rj),
+                m_eff: mass[i] * mass[j] / (mass[i] + mass[j]),
+                r_i: ri,
+            };
+            let c: ContactForce = inp.pp.force::<COH, ROLL>(&g, h, inp.dt);
+            *f = c.force;
+            *ti = c.tangential_torque(&n, ri, overlap) + c.rolling;
+            *tj = c.tangential_torque(&n, rj, overlap) - c.rolling;
+            (1, overlap / ri.min(rj))
+        })
+        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+
+    // --- Per particle: body and fluid forces, walls, and the gather.
+    let (start, rev_start, rev) = (&list.start, &list.rev_start, &list.rev);
+    let (pf, pti, ptj) = (&scratch.force, &scratch.torque_i, &scratch.torque_j);
+    let cell = &p.cell;
+    let wall_stats = p
+        .force
+        .par_iter_mut()
+        .zip(p.torque.par_iter_mut())
+        .zip(list.walls.par_iter_mut())
+        .enumerate()
+        .map(|(i, ((force, torque), slots))| {
+            let fl = fluid::fluid_force(&inp.forces, &inp.fluid[cell[i]], &vel[i], radius[i], inp.fluid_props);
+            let mut f = inp.gravity * mass[i] + fl.pressure + (inp.fluid[cell[i]].u - vel[i]) * fl.beta + fl.explicit;
+            let mut t = Vec3::zeros();
+            for k in start[i] as usize..start[i + 1] as usize {
+                f += pf[k];
+                t += pti[k];
+            }
+            for &k in &rev[rev_start[i] as usize..rev_start[i + 1] as usize] {
+                f -= pf[k as usize];
+                t += ptj[k as usize];
+            }
+            let (nw, ratio) = wall_contacts::<COH, ROLL>(slots, pos[i], vel[i], omega[i], radius[i], mass[i], inp, &mut f, &mut t);
+            *force = f;
+            *torque = t;
+            (nw, ratio)
+        })
+        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+
+    ContactStats { contacts: pair_stats.0 + wall_stats.0, max_overlap_ratio: pair_stats.1.max(wall_stats.1) }
+}
+
+/// Wall contacts of one particle. Neighbouring triangles of one flat face,
+/// and the faces meeting at an edge, give the same closest point: that
+/// contact counts once, and its history passes from the triangle it was on
+/// to the one it moves onto, so that sliding across edges feels one wall.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn wall_contacts<const COH: bool, const ROLL: bool>(
+    slots: &mut [WallSlot],
+    x: Vec3,
+    v: Vec3,
+    w: Vec3,
+    r: f64,
+    m: f64,
+    inp: &ForceInputs<'_>,
+    f: &mut Vec3,
+    t: &mut Vec3,
+) -> (usize, f64) {
+    if slots.is_empty() {
+        return (0, 0.0);
+    }
+    // Pass 1: geometry, and which contacts are distinct.
+    for k in 0..slots.len() {
+        let q = inp.walls.triangles[slots[k].tri as usize].closest_point(&x);
+        let mut overlap = r - (x - q).norm();
+        if overlap > 0.0 && slots[..k].iter().any(|s| s.overlap > 0.0 && (s.closest - q).norm_squared() < 1e-18 * r * r) {
+            overlap = 0.0; // duplicate of an earlier slot
+        }
+        slots[k].closest = q;
+        slots[k].overlap = overlap;
+    }
+    // Pass 2: a new contact takes over the history of one that just ended
+    // (the same physical contact moving to a neighbouring triangle).
+    for k in 0..slots.len() {
+        if slots[k].overlap > 0.0 && slots[k].hist.damping < 0.0 {
+            if let Some(d) = slots.iter().position(|s| s.overlap <= 0.0 && s.hist.damping >= 0.0) {
+                slots[k].hist = slots[d].hist;
+                slots[d].hist = History::default();
+            }
+        }
+    }
+    // Pass 3: forces.
+    let (mut n_contacts, mut ratio) = (0, 0.0f64);
+    for s in slots.iter_mut() {
+        if s.overlap <= 0.0 {
+            s.hist = History::default();
+            continue;
+        }
+        let d = x - s.closest;
+        let dist = d.norm();
+        let n = if dist > 1e-12 * r { d / dist } else { inp.walls.triangles[s.tri as usize].normal };
+        let g = ContactGeometry { normal: n, overlap: s.overlap, v_rel: v + w.cross(&(-n * r)), omega_rel: w, r_eff: r, m_eff: m, r_i: r };
+        let c = inp.pw.force::<COH, ROLL>(&g, &mut s.hist, inp.dt);
+        *f += c.force;
+        *t += c.tangential_torque(&n, r, s.overlap) + c.rolling;
+        n_contacts += 1;
+        ratio = ratio.max(s.overlap / r);
+    }
+    (n_contacts, ratio)
+}
