@@ -335,6 +335,12 @@ impl Settings {
         Self::read_file(&case_dir.join("constant").join("demProperties"))
     }
 
+    /// Settings from dictionary text (`source` names it in messages).
+    pub fn parse(text: &str, source: &str) -> Result<Settings> {
+        let dict = Dict::parse(text, source)?;
+        Self::from_dict(&dict, Path::new(source))
+    }
+
     /// Read a settings file.
     pub fn read_file(path: &Path) -> Result<Settings> {
         let dict = Dict::read_file(path)?;

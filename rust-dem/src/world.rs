@@ -195,6 +195,34 @@ impl World {
         Ok(())
     }
 
+    /// Add a particle of the settings' size at `pos` with velocity `vel`;
+    /// returns its id. Refused outside the mesh.
+    pub fn add_particle(&mut self, pos: Vec3, vel: Vec3) -> Result<u64> {
+        let r = self.settings.particles.radius();
+        let m = self.settings.particles.mass();
+        self.add_particle_sized(pos, vel, r, m)
+    }
+
+    /// Add a particle of radius `r` [m] and mass `m` [kg]; returns its id.
+    pub fn add_particle_sized(&mut self, mut pos: Vec3, vel: Vec3, r: f64, m: f64) -> Result<u64> {
+        let Some(geo) = self.geometry.as_ref() else {
+            return Err(DemError::State("add_particle called before the mesh was set".into()));
+        };
+        if !(r > 0.0 && m > 0.0 && pos.iter().chain(vel.iter()).all(|v| v.is_finite())) {
+            return Err(DemError::Input(format!("particle at {:?}: radius and mass must be positive and values finite", pos.as_slice())));
+        }
+        geo.per.wrap(&mut pos);
+        let cell = match geo.mesh.search(&pos) {
+            Some(c) => c,
+            None => return Err(DemError::Input(format!("particle at {:?} is outside the mesh", pos.as_slice()))),
+        };
+        self.contacts.invalidate(&self.particles);
+        let id = self.next_id;
+        self.next_id += 1;
+        self.particles.push(id, pos, vel, r, m, cell);
+        Ok(id)
+    }
+
     /// The mesh (after `set_mesh`).
     pub fn mesh(&self) -> Option<&FoamMesh> {
         self.geometry.as_ref().map(|g| &g.mesh)
