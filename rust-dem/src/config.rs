@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// Top-level keywords of demProperties. `coupling` is shared with the solver.
 const TOP_KEYS: &[&str] = &[
     "FoamFile", "particles", "walls", "contact", "timeStep", "periodic", "injection", "coupling",
-    "output", "threads", "fluidViscosity", "neighbourList",
+    "output", "threads", "fluidViscosity", "neighbourList", "initialParticles",
 ];
 
 /// Mechanical properties of the (monodisperse) particles.
@@ -281,6 +281,9 @@ pub struct Settings {
     /// Dynamic viscosity of the fluid [Pa s] for lubrication in DEM-only runs
     /// (a coupled run takes it from the fluid).
     pub fluid_viscosity: f64,
+    /// File of particles present at the start (`x y z [radius]` per line,
+    /// relative to the case folder), if any.
+    pub initial_particles: Option<PathBuf>,
     /// Verlet skin [m]: neighbour lists hold pairs closer than the contact
     /// distance plus this, rebuilt when a particle has moved half of it.
     pub skin: f64,
@@ -598,6 +601,7 @@ impl Settings {
             output,
             threads: threads as usize,
             fluid_viscosity: top.scalar_or("fluidViscosity", 1e-3)?,
+            initial_particles: if top.contains("initialParticles") { Some(PathBuf::from(top.word("initialParticles")?)) } else { None },
             skin,
         })
     }

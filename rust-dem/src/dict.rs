@@ -257,6 +257,28 @@ impl Parser<'_> {
             let key = match tok {
                 Lex::Word(w) => w,
                 Lex::Punct(';') => continue,
+                // `$name;` in keyword position merges the entries of the
+                // dictionary `name` (OpenFOAM's dictionary expansion).
+                Lex::Macro(name) => {
+                    let mut chain = parents.to_vec();
+                    chain.push(dict);
+                    match lookup(&chain, &name) {
+                        Some(Entry::Dict(found)) => {
+                            let entries = found.entries.clone();
+                            if self.toks.get(self.pos).is_some_and(|t| t.0 == Lex::Punct(';')) {
+                                self.pos += 1;
+                            }
+                            for (k, mut e) in entries {
+                                if let Entry::Dict(child) = &mut e {
+                                    rescope(child, join_scope(&dict.scope, &k));
+                                }
+                                dict.set(k, e);
+                            }
+                            continue;
+                        }
+                        _ => return Err(err(format!("{}: ${name} in keyword position must name a dictionary defined earlier", self.at(line)))),
+                    }
+                }
                 Lex::Punct('}') if !parents.is_empty() => return Ok(()),
                 Lex::Punct('}') => return Err(err(format!("{}: unmatched '}}', no dictionary is open", self.at(line)))),
                 other => return Err(err(format!("{}: expected a keyword, found '{other}'", self.at(line)))),

@@ -26,6 +26,7 @@ pub mod io;
 pub mod mesh;
 pub mod neighbour;
 pub mod particles;
+pub mod polymesh;
 pub mod rng;
 pub mod walls;
 pub mod world;

@@ -192,6 +192,11 @@ impl World {
         self.alpha = vec![1.0; n];
         self.sums.reset(n);
         self.geometry = Some(Geometry { mesh, walls, per, outflow });
+        if let Some(file) = self.settings.initial_particles.clone() {
+            if self.particles.is_empty() {
+                self.load_particles(&self.case_dir.join(file))?;
+            }
+        }
         Ok(())
     }
 
@@ -221,6 +226,33 @@ impl World {
         self.next_id += 1;
         self.particles.push(id, pos, vel, r, m, cell);
         Ok(id)
+    }
+
+    /// Add the particles listed in `path`: one per line, `x y z` or
+    /// `x y z radius` [m], `#` comments. Particles overlapping a wall are
+    /// refused with their line number.
+    pub fn load_particles(&mut self, path: &Path) -> Result<usize> {
+        let text = std::fs::read_to_string(path).map_err(|e| DemError::Io(format!("{}: {e}", path.display())))?;
+        let rho = self.settings.particles.density;
+        let mut n = 0;
+        for (k, line) in text.lines().enumerate() {
+            let line = line.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let v: Vec<f64> = line.split_whitespace().map(|t| t.parse::<f64>()).collect::<std::result::Result<_, _>>().map_err(|_| {
+                DemError::Input(format!("{} line {}: expected 'x y z' or 'x y z radius', found '{line}'", path.display(), k + 1))
+            })?;
+            if v.len() != 3 && v.len() != 4 {
+                return Err(DemError::Input(format!("{} line {}: expected 3 or 4 numbers, found {}", path.display(), k + 1, v.len())));
+            }
+            let r = if v.len() == 4 { v[3] } else { self.settings.particles.radius() };
+            let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+            self.add_particle_sized(Vec3::new(v[0], v[1], v[2]), Vec3::zeros(), r, m)
+                .map_err(|e| DemError::Input(format!("{} line {}: {e}", path.display(), k + 1)))?;
+            n += 1;
+        }
+        Ok(n)
     }
 
     /// The mesh (after `set_mesh`).
