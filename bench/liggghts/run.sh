@@ -121,8 +121,13 @@ awk 'BEGIN { rho = 916 }
 cpustat() { awk '/^cpu / { print $2+$3+$4+$5+$6+$7+$8+$9, $5+$6 }' /proc/stat; }
 read -r tot0 idle0 < <(cpustat)
 load0="$(cut -d' ' -f1-3 /proc/loadavg)"
-run_liggghts in.bench "$work/bench.out" -var steps "$steps"
+TIMEFORMAT='%R %U %S'
+if ! { time run_liggghts in.bench "$work/bench.out" -var steps "$steps"; } 2> "$work/time.txt"; then
+    cat "$work/time.txt" >&2
+    exit 1
+fi
 read -r tot1 idle1 < <(cpustat)
+read -r wall cpuu cpus < <(tail -n 1 "$work/time.txt")
 [ -n "$logcopy" ] && cp "$work/bench.out" "$logcopy"
 
 # the Loop line after the timed-run marker
@@ -135,9 +140,12 @@ awk -v t="$T" -v p="$P" -v n="$N" -v m="$M" 'BEGIN {
     printf "liggghts: %d ranks, %d particles, %d steps, %.3f s, %.4g particle-steps/s\n", p, m, n, t, m * n / t }'
 
 if [ "$verbose" = 1 ]; then
-    awk -v a="$tot0" -v b="$tot1" -v i="$idle0" -v j="$idle1" -v c="$(nproc)" -v l="$load0" 'BEGIN {
-        printf "  machine: %d cores, load average before %s, busy during the run %.2f cores (LIGGGHTS uses %s)\n",
-               c, l, (b - a > 0 ? c * (1 - (j - i) / (b - a)) : 0), "'"$ranks"'" }' >&2
+    # contention check: CPU the LIGGGHTS ranks got vs all busy CPU, whole bench process
+    awk -v a="$tot0" -v b="$tot1" -v i="$idle0" -v j="$idle1" -v c="$(nproc)" -v l="$load0" \
+        -v w="$wall" -v u="$cpuu" -v s="$cpus" -v p="$ranks" 'BEGIN {
+        busy = (b - a > 0 ? c * (1 - (j - i) / (b - a)) : 0); own = (w > 0 ? (u + s) / w : 0)
+        printf "  machine: %d cores, load average before %s; during the bench process (%.1f s) the ranks got %.2f of %d cores, other processes %.2f cores\n",
+               c, l, w, own, p, (busy > own ? busy - own : 0) }' >&2
     awk '/BENCH_TIMED_RUN_BEGIN/ { on = 1 }
          on && /time \(%\) =/ { print "  " $0 }
          on && /^(Nlocal|Nghost|Neighs):/ { print "  " $0 }

@@ -601,7 +601,11 @@ impl Settings {
             output,
             threads: threads as usize,
             fluid_viscosity: top.scalar_or("fluidViscosity", 1e-3)?,
-            initial_particles: if top.contains("initialParticles") { Some(PathBuf::from(top.word("initialParticles")?)) } else { None },
+            initial_particles: match top.tokens("initialParticles") {
+                Ok([crate::dict::Token::Str(f)]) => Some(PathBuf::from(f)),
+                Ok(_) => Some(PathBuf::from(top.word("initialParticles")?)),
+                Err(_) => None,
+            },
             skin,
         })
     }

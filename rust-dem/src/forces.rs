@@ -12,16 +12,29 @@ use crate::particles::Particles;
 use crate::walls::Walls;
 use rayon::prelude::*;
 
+/// Result of one pair contact.
+#[derive(Debug, Clone, Copy)]
+pub struct PairOut {
+    /// Force on the smaller index [N].
+    pub force: Vec3,
+    /// Torque on the smaller index [N m].
+    pub torque_i: Vec3,
+    /// Torque on the larger index [N m].
+    pub torque_j: Vec3,
+}
+
+const ZERO_OUT: PairOut = PairOut { force: Vec3::new(0.0, 0.0, 0.0), torque_i: Vec3::new(0.0, 0.0, 0.0), torque_j: Vec3::new(0.0, 0.0, 0.0) };
+
 /// Per-pair results of one evaluation (scratch owned by the world).
 #[derive(Debug, Default)]
 pub struct PairScratch {
-    /// Force on the smaller index [N].
-    pub force: Vec<Vec3>,
-    /// Torque on the smaller index [N m].
-    pub torque_i: Vec<Vec3>,
-    /// Torque on the larger index [N m].
-    pub torque_j: Vec<Vec3>,
+    /// One result per pair of the neighbour list.
+    pub out: Vec<PairOut>,
 }
+
+/// Pairs or particles per parallel task: large enough that the task
+/// overhead is negligible, small enough to balance two to eight threads.
+const CHUNK: usize = 2048;
 
 /// Everything the force evaluation reads besides the particles.
 pub struct ForceInputs<'a> {
@@ -74,81 +87,97 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
     inp: &ForceInputs<'_>,
 ) -> ContactStats {
     let n_pairs = list.pi.len();
-    scratch.force.resize(n_pairs, Vec3::zeros());
-    scratch.torque_i.resize(n_pairs, Vec3::zeros());
-    scratch.torque_j.resize(n_pairs, Vec3::zeros());
+    scratch.out.resize(n_pairs, ZERO_OUT);
 
-    // --- Pair contacts, one task per pair (each writes its own slot).
+    // --- Pair contacts, in chunks of pairs (each writes its own slots).
     let (pos, vel, omega, radius, mass) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass);
     let (pi, pj) = (&list.pi, &list.pj);
     let pair_stats = list
         .hist
-        .par_iter_mut()
-        .zip(scratch.force.par_iter_mut())
-        .zip(scratch.torque_i.par_iter_mut())
-        .zip(scratch.torque_j.par_iter_mut())
+        .par_chunks_mut(CHUNK)
+        .zip(scratch.out.par_chunks_mut(CHUNK))
         .enumerate()
-        .map(|(k, (((h, f), ti), tj))| {
-            let (i, j) = (pi[k] as usize, pj[k] as usize);
-            let d = inp.per.separation(&pos[i], &pos[j]);
-            let (ri, rj) = (radius[i], radius[j]);
-            let dist2 = d.norm_squared();
-            let reach = ri + rj;
-            if dist2 >= reach * reach {
-                *h = History::default();
-                *f = Vec3::zeros();
-                *ti = Vec3::zeros();
-                *tj = Vec3::zeros();
-                return (0usize, 0.0f64);
+        .map(|(chunk, (hist, out))| {
+            let mut st = (0usize, 0.0f64);
+            for (m, (h, o)) in hist.iter_mut().zip(out.iter_mut()).enumerate() {
+                let k = chunk * CHUNK + m;
+                let (i, j) = (pi[k] as usize, pj[k] as usize);
+                let d = inp.per.separation(&pos[i], &pos[j]);
+                let (ri, rj) = (radius[i], radius[j]);
+                let dist2 = d.norm_squared();
+                let reach = ri + rj;
+                if dist2 >= reach * reach {
+                    if h.damping >= 0.0 {
+                        *h = History::default();
+                    }
+                    *o = ZERO_OUT;
+                    continue;
+                }
+                let dist = dist2.sqrt();
+                let overlap = reach - dist;
+                // Coincident centres: any normal will do, and no 0/0.
+                let n = if dist > 1e-12 * ri { d / dist } else { Vec3::x() };
+                let v_rel = (vel[i] + omega[i].cross(&(-n * ri))) - (vel[j] + omega[j].cross(&(n * rj)));
+                let g = ContactGeometry {
+                    normal: n,
+                    overlap,
+                    v_rel,
+                    omega_rel: omega[i] - omega[j],
+                    r_eff: ri * rj / (ri + rj),
+                    m_eff: mass[i] * mass[j] / (mass[i] + mass[j]),
+                    r_i: ri,
+                };
+                let c: ContactForce = inp.pp.force::<COH, ROLL>(&g, h, inp.dt);
+                *o = PairOut {
+                    force: c.force,
+                    torque_i: c.tangential_torque(&n, ri, overlap) + c.rolling,
+                    torque_j: c.tangential_torque(&n, rj, overlap) - c.rolling,
+                };
+                st.0 += 1;
+                st.1 = st.1.max(overlap / ri.min(rj));
             }
-            let dist = dist2.sqrt();
-            let overlap = reach - dist;
-            // Coincident centres: any normal will do, and no 0/0.
-            let n = if dist > 1e-12 * ri { d / dist } else { Vec3::x() };
-            let v_rel = (vel[i] + omega[i].cross(&(-n * ri))) - (vel[j] + omega[j].cross(&(n * rj)));
-            let g = ContactGeometry {
-                normal: n,
-                overlap,
-                v_rel,
-                omega_rel: omega[i] - omega[j],
-                r_eff: ri * rj / (ri + rj),
-                m_eff: mass[i] * mass[j] / (mass[i] + mass[j]),
-                r_i: ri,
-            };
-            let c: ContactForce = inp.pp.force::<COH, ROLL>(&g, h, inp.dt);
-            *f = c.force;
-            *ti = c.tangential_torque(&n, ri, overlap) + c.rolling;
-            *tj = c.tangential_torque(&n, rj, overlap) - c.rolling;
-            (1, overlap / ri.min(rj))
+            st
         })
         .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
 
     // --- Per particle: body and fluid forces, walls, and the gather.
     let (start, rev_start, rev) = (&list.start, &list.rev_start, &list.rev);
-    let (pf, pti, ptj) = (&scratch.force, &scratch.torque_i, &scratch.torque_j);
+    let po = &scratch.out;
     let cell = &p.cell;
+    let fluid_on = inp.forces.drag || inp.forces.pressure_gradient || inp.forces.lift;
     let wall_stats = p
         .force
-        .par_iter_mut()
-        .zip(p.torque.par_iter_mut())
-        .zip(list.walls.par_iter_mut())
+        .par_chunks_mut(CHUNK)
+        .zip(p.torque.par_chunks_mut(CHUNK))
+        .zip(list.walls.par_chunks_mut(CHUNK))
         .enumerate()
-        .map(|(i, ((force, torque), slots))| {
-            let fl = fluid::fluid_force(&inp.forces, &inp.fluid[cell[i]], &vel[i], radius[i], inp.fluid_props);
-            let mut f = inp.gravity * mass[i] + fl.pressure + (inp.fluid[cell[i]].u - vel[i]) * fl.beta + fl.explicit;
-            let mut t = Vec3::zeros();
-            for k in start[i] as usize..start[i + 1] as usize {
-                f += pf[k];
-                t += pti[k];
+        .map(|(chunk, ((force, torque), walls))| {
+            let mut st = (0usize, 0.0f64);
+            for (m, ((force, torque), slots)) in force.iter_mut().zip(torque.iter_mut()).zip(walls.iter_mut()).enumerate() {
+                let i = chunk * CHUNK + m;
+                let mut f = inp.gravity * mass[i];
+                if fluid_on {
+                    let at = &inp.fluid[cell[i]];
+                    let fl = fluid::fluid_force(&inp.forces, at, &vel[i], radius[i], inp.fluid_props);
+                    f += fl.pressure + (at.u - vel[i]) * fl.beta + fl.explicit;
+                }
+                let mut t = Vec3::zeros();
+                for o in &po[start[i] as usize..start[i + 1] as usize] {
+                    f += o.force;
+                    t += o.torque_i;
+                }
+                for &k in &rev[rev_start[i] as usize..rev_start[i + 1] as usize] {
+                    let o = &po[k as usize];
+                    f -= o.force;
+                    t += o.torque_j;
+                }
+                let (nw, ratio) = wall_contacts::<COH, ROLL>(slots, pos[i], vel[i], omega[i], radius[i], mass[i], inp, &mut f, &mut t);
+                *force = f;
+                *torque = t;
+                st.0 += nw;
+                st.1 = st.1.max(ratio);
             }
-            for &k in &rev[rev_start[i] as usize..rev_start[i + 1] as usize] {
-                f -= pf[k as usize];
-                t += ptj[k as usize];
-            }
-            let (nw, ratio) = wall_contacts::<COH, ROLL>(slots, pos[i], vel[i], omega[i], radius[i], mass[i], inp, &mut f, &mut t);
-            *force = f;
-            *torque = t;
-            (nw, ratio)
+            st
         })
         .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
 

@@ -65,6 +65,8 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
     let gravity = rust_dem::config::read_gravity(case)?;
     let mut world = World::new(settings, gravity, case)?;
     world.set_mesh(polymesh::read_case_mesh(case)?)?;
+    // Nothing reads the void fraction in a DEM-only run.
+    world.void_fraction_on = false;
 
     // Quiescent fluid: density and viscosity from transportProperties.
     let n_cells = world.mesh().map_or(0, |m| m.n_cells());

@@ -27,7 +27,13 @@ impl Periodicity {
         let mut d = a - b;
         for k in 0..3 {
             if self.axes[k] {
-                d[k] -= self.len[k] * (d[k] / self.len[k]).round();
+                // Both points lie in the box, so |d| < L: one shift at most.
+                let l = self.len[k];
+                if d[k] > 0.5 * l {
+                    d[k] -= l;
+                } else if d[k] < -0.5 * l {
+                    d[k] += l;
+                }
             }
         }
         d
@@ -49,18 +55,18 @@ impl Periodicity {
     }
 }
 
-/// Reusable cell list.
+/// Reusable cell list (bins sorted by counting sort).
 #[derive(Debug, Default, Clone)]
 pub struct CellList {
-    head: Vec<u32>,
-    next: Vec<u32>,
+    bin_start: Vec<u32>,
+    items: Vec<u32>,
+    bin_of: Vec<u32>,
+    stencil: Vec<u32>,
 }
-
-const NONE: u32 = u32::MAX;
 
 impl CellList {
     /// All pairs (i, j), i < j, whose centres are closer than `cutoff`
-    /// (under periodic images), appended to `pairs`.
+    /// (under periodic images), appended to `pairs` (grouped by bin, not sorted).
     pub fn pairs(&mut self, pos: &[Vec3], cutoff: f64, per: &Periodicity, pairs: &mut Vec<(u32, u32)>) {
         pairs.clear();
         let n = pos.len();
@@ -70,7 +76,6 @@ impl CellList {
         // Bins at least `cutoff` wide; at least 3 along a periodic axis
         // (else neighbouring bins coincide); at most ~2 n bins in total.
         let mut nb = [1usize; 3];
-        let mut h = Vec3::zeros();
         let mut lo = Vec3::repeat(f64::MAX);
         let mut hi = Vec3::repeat(f64::MIN);
         for p in pos {
@@ -87,79 +92,93 @@ impl CellList {
             if per.axes[k] && nb[k] < 3 {
                 nb[k] = 1;
             }
-            h[k] = ext / nb[k] as f64;
         }
         while nb[0] * nb[1] * nb[2] > 2 * n + 64 {
             let k = (0..3).max_by_key(|&k| nb[k]).unwrap();
             nb[k] = nb[k].div_ceil(2);
-            h[k] = (hi[k] - lo[k]).max(cutoff) / nb[k] as f64;
             if per.axes[k] && nb[k] < 3 {
                 nb[k] = 1;
-                h[k] = per.len[k];
             }
         }
+        let mut inv_h = Vec3::zeros();
+        for k in 0..3 {
+            inv_h[k] = nb[k] as f64 / (hi[k] - lo[k]).max(cutoff);
+        }
         let total = nb[0] * nb[1] * nb[2];
-        self.head.clear();
-        self.head.resize(total, NONE);
-        self.next.clear();
-        self.next.resize(n, NONE);
-        let bin_of = |p: &Vec3| -> [usize; 3] {
+        let bin3 = |p: &Vec3| -> [usize; 3] {
             let mut b = [0; 3];
             for k in 0..3 {
-                b[k] = (((p[k] - lo[k]) / h[k]).max(0.0) as usize).min(nb[k] - 1);
+                b[k] = (((p[k] - lo[k]) * inv_h[k]).max(0.0) as usize).min(nb[k] - 1);
             }
             b
         };
         let flat = |b: [usize; 3]| (b[2] * nb[1] + b[1]) * nb[0] + b[0];
-        for (i, p) in pos.iter().enumerate() {
-            let b = flat(bin_of(p));
-            self.next[i] = self.head[b];
-            self.head[b] = i as u32;
+
+        // Counting sort of the particles into bins.
+        self.bin_of.clear();
+        self.bin_of.extend(pos.iter().map(|p| flat(bin3(p)) as u32));
+        self.bin_start.clear();
+        self.bin_start.resize(total + 1, 0);
+        for &b in &self.bin_of {
+            self.bin_start[b as usize + 1] += 1;
         }
+        for b in 0..total {
+            self.bin_start[b + 1] += self.bin_start[b];
+        }
+        self.items.clear();
+        self.items.resize(n, 0);
+        let mut fill = self.bin_start.clone();
+        for (i, &b) in self.bin_of.iter().enumerate() {
+            self.items[fill[b as usize] as usize] = i as u32;
+            fill[b as usize] += 1;
+        }
+
         let c2 = cutoff * cutoff;
-        let mut neighbours: Vec<usize> = Vec::with_capacity(27);
-        for (i, p) in pos.iter().enumerate() {
-            let b = bin_of(p);
-            neighbours.clear();
-            for dz in -1i64..=1 {
-                for dy in -1i64..=1 {
-                    for dx in -1i64..=1 {
-                        let d = [dx, dy, dz];
-                        let mut q = [0usize; 3];
-                        let mut ok = true;
-                        for k in 0..3 {
-                            let v = b[k] as i64 + d[k];
-                            if nb[k] == 1 {
-                                if d[k] != 0 {
-                                    ok = false;
+        for bz in 0..nb[2] {
+            for by in 0..nb[1] {
+                for bx in 0..nb[0] {
+                    let b = flat([bx, by, bz]);
+                    let (s0, s1) = (self.bin_start[b] as usize, self.bin_start[b + 1] as usize);
+                    if s0 == s1 {
+                        continue;
+                    }
+                    // The distinct neighbouring bins (periodic wrap, no repeats).
+                    self.stencil.clear();
+                    for dz in -1i64..=1 {
+                        for dy in -1i64..=1 {
+                            for dx in -1i64..=1 {
+                                let (d, c) = ([dx, dy, dz], [bx, by, bz]);
+                                let mut q = [0usize; 3];
+                                let mut ok = true;
+                                for k in 0..3 {
+                                    let v = c[k] as i64 + d[k];
+                                    if nb[k] == 1 {
+                                        ok &= d[k] == 0;
+                                    } else if v < 0 || v >= nb[k] as i64 {
+                                        ok &= per.axes[k];
+                                        q[k] = v.rem_euclid(nb[k] as i64) as usize;
+                                    } else {
+                                        q[k] = v as usize;
+                                    }
                                 }
-                                q[k] = 0;
-                            } else if v < 0 || v >= nb[k] as i64 {
-                                if per.axes[k] {
-                                    q[k] = v.rem_euclid(nb[k] as i64) as usize;
-                                } else {
-                                    ok = false;
+                                let f = flat(q) as u32;
+                                if ok && !self.stencil.contains(&f) {
+                                    self.stencil.push(f);
                                 }
-                            } else {
-                                q[k] = v as usize;
-                            }
-                        }
-                        if ok {
-                            let f = flat(q);
-                            if !neighbours.contains(&f) {
-                                neighbours.push(f);
                             }
                         }
                     }
-                }
-            }
-            for &f in &neighbours {
-                let mut j = self.head[f];
-                while j != NONE {
-                    if (j as usize) > i && per.separation(p, &pos[j as usize]).norm_squared() < c2 {
-                        pairs.push((i as u32, j));
+                    for &i in &self.items[s0..s1] {
+                        let p = &pos[i as usize];
+                        for &nbin in &self.stencil {
+                            let (t0, t1) = (self.bin_start[nbin as usize] as usize, self.bin_start[nbin as usize + 1] as usize);
+                            for &j in &self.items[t0..t1] {
+                                if j > i && per.separation(p, &pos[j as usize]).norm_squared() < c2 {
+                                    pairs.push((i, j));
+                                }
+                            }
+                        }
                     }
-                    j = self.next[j as usize];
                 }
             }
         }
@@ -287,6 +306,9 @@ impl NeighbourList {
         let n = p.len();
 
         self.cells.pairs(&build_pos, cutoff, per, &mut self.scratch);
+        // Group by the smaller index (CSR), then by the larger: a fixed order
+        // of the force sums whatever the binning.
+        self.scratch.sort_unstable();
         // Keep only pairs within their own contact distance plus the skin.
         let (pos, rad) = (&build_pos, &p.radius);
         self.scratch.retain(|&(i, j)| {
@@ -362,9 +384,9 @@ pub fn spatial_order(pos: &[Vec3], h: f64) -> Vec<u32> {
         let b = |a: usize| (((p[a] - lo[a]) / h) as u64).min(n[a] - 1);
         (b(axes[0]) * n[axes[1]] + b(axes[1])) * n[axes[2]] + b(axes[2])
     };
-    let mut order: Vec<u32> = (0..pos.len() as u32).collect();
-    order.sort_by_key(|&i| (key(&pos[i as usize]), i));
-    order
+    let mut keyed: Vec<(u64, u32)> = pos.iter().enumerate().map(|(i, p)| (key(p), i as u32)).collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
 }
 
 #[cfg(test)]

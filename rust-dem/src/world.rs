@@ -59,6 +59,9 @@ pub struct World {
     pub injector: Option<Injector>,
     /// DEM step limit [s].
     pub dem_dt: f64,
+    /// Map the particle volume to the void fraction after each step (a
+    /// DEM-only run with no consumer of the field switches it off).
+    pub void_fraction_on: bool,
     geometry: Option<Geometry>,
     laws: (ContactLaw, ContactLaw),
     gravity: Vec3,
@@ -106,6 +109,9 @@ impl World {
 
     /// A world from settings.
     pub fn new(settings: Settings, gravity: Vec3, case_dir: &Path) -> Result<World> {
+        if !gravity.iter().all(|g| g.is_finite()) {
+            return Err(DemError::Input(format!("gravity {:?} is not finite", gravity.as_slice())));
+        }
         let dem_dt = settings.dem_time_step()?;
         let laws = ContactLaw::from_settings(&settings);
         let threads = match settings.threads {
@@ -126,6 +132,7 @@ impl World {
             next_id: 0,
             injector: None,
             dem_dt,
+            void_fraction_on: true,
             geometry: None,
             laws,
             gravity,
@@ -346,7 +353,9 @@ impl World {
         }
 
         // Void fraction from the end-of-step positions.
-        self.map_volume(geo);
+        if self.void_fraction_on {
+            self.map_volume(geo);
+        }
         if self.stats.max_overlap_ratio > self.settings.contact.overlap_warning && !self.overlap_warned {
             eprintln!(
                 "rust-dem: warning: overlap of {:.0} % of the radius at t = {} s (overlapWarning {:.0} %); \
@@ -493,7 +502,7 @@ impl World {
             let ok = p.pos[i].iter().chain(p.vel[i].iter()).chain(p.omega[i].iter()).all(|v| v.is_finite());
             if !ok {
                 return Err(DemError::Physics(format!(
-                    "particle {} has a non-finite position or velocity at t = {} s (cell {}); \
+                    "particle {} has a non-finite position, velocity or spin at t = {} s (cell {}); \
                      the DEM step ({:e} s) may be too large for these contacts",
                     p.id[i], self.time, p.cell[i], self.dem_dt
                 )));
