@@ -58,6 +58,8 @@ impl ParticleProps {
 pub struct WallProps {
     /// Mesh patches the particles collide with (default: every patch of type `wall`).
     pub patches: Option<Vec<String>>,
+    /// Extra walls from STL files (paths relative to the case) [m].
+    pub stl: Vec<PathBuf>,
     /// Young's modulus of the wall [Pa] (glass by default).
     pub youngs_modulus: f64,
     /// Poisson's ratio of the wall [-].
@@ -188,11 +190,23 @@ pub struct TimeStepProps {
     pub delta_t: Option<f64>,
 }
 
+/// How many particles an injector inserts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InjectionRate {
+    /// Particles per second.
+    Fixed(f64),
+    /// The solids volume fraction phi of the incoming slurry: rate =
+    /// phi / (1 - phi) Q / V_p, with Q the fluid flow rate through the patch.
+    SolidsFraction(f64),
+}
+
 /// Velocity given to injected particles.
 #[derive(Debug, Clone, PartialEq)]
 pub enum InjectionVelocity {
     /// The fluid velocity of the cell the particle is placed in.
     Fluid,
+    /// The mean flow velocity through the patch (flow rate / area), along its inward normal.
+    MeanFlow,
     /// A fixed vector [m/s].
     Fixed(Vec3),
 }
@@ -202,8 +216,8 @@ pub enum InjectionVelocity {
 pub struct InjectionProps {
     /// Patch the particles enter through.
     pub patch: String,
-    /// Particles per second.
-    pub rate: f64,
+    /// How many particles enter.
+    pub rate: InjectionRate,
     /// Start and end of injection [s].
     pub start_time: f64,
     /// End of injection [s].
@@ -365,14 +379,26 @@ impl Settings {
 
         let walls = match top.sub_dict_opt("walls") {
             Some(d) => {
-                d.check_keys(&["patches", "youngsModulus", "poissonsRatio"])?;
+                d.check_keys(&["patches", "stl", "youngsModulus", "poissonsRatio"])?;
+                let stl = match d.tokens("stl") {
+                    Ok([crate::dict::Token::List(items)]) => items
+                        .iter()
+                        .map(|t| match t {
+                            crate::dict::Token::Str(s) | crate::dict::Token::Word(s) => Ok(PathBuf::from(s)),
+                            _ => Err(DemError::Input(format!("{}, dictionary 'walls': 'stl' must list file names, e.g. stl (\"plate.stl\");", d.source()))),
+                        })
+                        .collect::<Result<Vec<_>>>()?,
+                    Ok(_) => return Err(DemError::Input(format!("{}, dictionary 'walls': 'stl' must list file names, e.g. stl (\"plate.stl\");", d.source()))),
+                    Err(_) => Vec::new(),
+                };
                 WallProps {
+                    stl,
                     patches: if d.contains("patches") { Some(d.words("patches")?) } else { None },
                     youngs_modulus: positive(d, "youngsModulus", d.scalar_or("youngsModulus", 6.3e10)?)?,
                     poissons_ratio: poisson(d, "poissonsRatio", d.scalar_or("poissonsRatio", 0.23)?)?,
                 }
             }
-            None => WallProps { patches: None, youngs_modulus: 6.3e10, poissons_ratio: 0.23 },
+            None => WallProps { patches: None, stl: Vec::new(), youngs_modulus: 6.3e10, poissons_ratio: 0.23 },
         };
 
         let d = top.sub_dict("contact")?;
@@ -502,18 +528,27 @@ impl Settings {
 
         let injection = match top.sub_dict_opt("injection") {
             Some(d) => {
-                d.check_keys(&["patch", "rate", "startTime", "endTime", "velocity", "seed"])?;
+                d.check_keys(&["patch", "rate", "solidsFraction", "startTime", "endTime", "velocity", "seed"])?;
                 let velocity = match d.tokens("velocity") {
-                    Ok(_) if d.word("velocity").is_ok() => {
-                        d.selection("velocity", &["fluid"])?;
-                        InjectionVelocity::Fluid
-                    }
+                    Ok(_) if d.word("velocity").is_ok() => match d.selection("velocity", &["fluid", "meanFlow"])?.as_str() {
+                        "meanFlow" => InjectionVelocity::MeanFlow,
+                        _ => InjectionVelocity::Fluid,
+                    },
                     Ok(_) => InjectionVelocity::Fixed(Vec3::from(d.vector("velocity")?)),
                     Err(_) => InjectionVelocity::Fluid,
                 };
                 Some(InjectionProps {
                     patch: d.word("patch")?,
-                    rate: in_range(d, "rate", d.scalar("rate")?, 0.0, f64::MAX, "[0, inf)")?,
+                    rate: match (d.contains("rate"), d.contains("solidsFraction")) {
+                        (true, false) => InjectionRate::Fixed(in_range(d, "rate", d.scalar("rate")?, 0.0, f64::MAX, "[0, inf)")?),
+                        (false, true) => InjectionRate::SolidsFraction(in_range(d, "solidsFraction", d.scalar("solidsFraction")?, 0.0, 0.6, "[0, 0.6]")?),
+                        _ => {
+                            return Err(DemError::Input(format!(
+                                "{}, dictionary 'injection': give exactly one of 'rate' (particles per second) or 'solidsFraction' (volume fraction of the inflow)",
+                                d.source()
+                            )));
+                        }
+                    },
                     start_time: d.scalar_or("startTime", 0.0)?,
                     end_time: d.scalar_or("endTime", f64::MAX)?,
                     velocity,

@@ -12,18 +12,17 @@ use crate::particles::Particles;
 use crate::walls::Walls;
 use rayon::prelude::*;
 
-/// Result of one pair contact.
+/// What one pair contact gives the larger index (the smaller one sums its
+/// share at once).
 #[derive(Debug, Clone, Copy)]
 pub struct PairOut {
-    /// Force on the smaller index [N].
-    pub force: Vec3,
-    /// Torque on the smaller index [N m].
-    pub torque_i: Vec3,
+    /// Force on the larger index [N].
+    pub force_j: Vec3,
     /// Torque on the larger index [N m].
     pub torque_j: Vec3,
 }
 
-const ZERO_OUT: PairOut = PairOut { force: Vec3::new(0.0, 0.0, 0.0), torque_i: Vec3::new(0.0, 0.0, 0.0), torque_j: Vec3::new(0.0, 0.0, 0.0) };
+const ZERO_OUT: PairOut = PairOut { force_j: Vec3::new(0.0, 0.0, 0.0), torque_j: Vec3::new(0.0, 0.0, 0.0) };
 
 /// Per-pair results of one evaluation (scratch owned by the world).
 #[derive(Debug, Default)]
@@ -86,62 +85,89 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
     scratch: &mut PairScratch,
     inp: &ForceInputs<'_>,
 ) -> ContactStats {
+    let n = p.len();
     let n_pairs = list.pi.len();
     scratch.out.resize(n_pairs, ZERO_OUT);
 
-    // --- Pair contacts, in chunks of pairs (each writes its own slots).
+    // Split the pair arrays at the particle-chunk boundaries: the task of
+    // particles [c CHUNK, (c + 1) CHUNK) owns their pairs (CSR by the smaller index).
+    let mut hist_chunks = Vec::with_capacity(n / CHUNK + 1);
+    let mut out_chunks = Vec::with_capacity(n / CHUNK + 1);
+    {
+        let (mut h, mut o) = (&mut list.hist[..], &mut scratch.out[..]);
+        let mut done = 0usize;
+        for c in 0..n.div_ceil(CHUNK) {
+            let end = list.start[((c + 1) * CHUNK).min(n)] as usize;
+            let (h0, h1) = h.split_at_mut(end - done);
+            let (o0, o1) = o.split_at_mut(end - done);
+            hist_chunks.push(h0);
+            out_chunks.push(o0);
+            h = h1;
+            o = o1;
+            done = end;
+        }
+    }
+
+    // --- Pass 1: pair contacts, summed at once on the smaller index.
     let (pos, vel, omega, radius, mass) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass);
-    let (pi, pj) = (&list.pi, &list.pj);
-    let pair_stats = list
-        .hist
+    let (start, pj) = (&list.start, &list.pj);
+    let pair_stats = p
+        .force
         .par_chunks_mut(CHUNK)
-        .zip(scratch.out.par_chunks_mut(CHUNK))
+        .zip(p.torque.par_chunks_mut(CHUNK))
+        .zip(hist_chunks.into_par_iter().zip(out_chunks.into_par_iter()))
         .enumerate()
-        .map(|(chunk, (hist, out))| {
+        .map(|(c, ((force, torque), (hist, out)))| {
             let mut st = (0usize, 0.0f64);
-            for (m, (h, o)) in hist.iter_mut().zip(out.iter_mut()).enumerate() {
-                let k = chunk * CHUNK + m;
-                let (i, j) = (pi[k] as usize, pj[k] as usize);
-                let d = inp.per.separation(&pos[i], &pos[j]);
-                let (ri, rj) = (radius[i], radius[j]);
-                let dist2 = d.norm_squared();
-                let reach = ri + rj;
-                if dist2 >= reach * reach {
-                    if h.damping >= 0.0 {
-                        *h = History::default();
+            let k0 = start[c * CHUNK] as usize;
+            for (m, (force, torque)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+                let i = c * CHUNK + m;
+                let (mut fi, mut ti) = (Vec3::zeros(), Vec3::zeros());
+                for k in start[i] as usize..start[i + 1] as usize {
+                    let (h, o) = (&mut hist[k - k0], &mut out[k - k0]);
+                    let j = pj[k] as usize;
+                    let d = inp.per.separation(&pos[i], &pos[j]);
+                    let (ri, rj) = (radius[i], radius[j]);
+                    let dist2 = d.norm_squared();
+                    let reach = ri + rj;
+                    if dist2 >= reach * reach {
+                        if h.damping >= 0.0 {
+                            *h = History::default();
+                        }
+                        *o = ZERO_OUT;
+                        continue;
                     }
-                    *o = ZERO_OUT;
-                    continue;
+                    let dist = dist2.sqrt();
+                    let overlap = reach - dist;
+                    // Coincident centres: any normal will do, and no 0/0.
+                    let n = if dist > 1e-12 * ri { d * (1.0 / dist) } else { Vec3::x() };
+                    let v_rel = (vel[i] + omega[i].cross(&(-n * ri))) - (vel[j] + omega[j].cross(&(n * rj)));
+                    let g = ContactGeometry {
+                        normal: n,
+                        overlap,
+                        v_rel,
+                        omega_rel: omega[i] - omega[j],
+                        r_eff: ri * rj / reach,
+                        m_eff: mass[i] * mass[j] / (mass[i] + mass[j]),
+                        r_i: ri,
+                    };
+                    let cf: ContactForce = inp.pp.force::<COH, ROLL>(&g, h, inp.dt);
+                    fi += cf.force;
+                    ti += cf.tangential_torque(&n, ri, overlap) + cf.rolling;
+                    *o = PairOut { force_j: -cf.force, torque_j: cf.tangential_torque(&n, rj, overlap) - cf.rolling };
+                    st.0 += 1;
+                    st.1 = st.1.max(overlap / ri.min(rj));
                 }
-                let dist = dist2.sqrt();
-                let overlap = reach - dist;
-                // Coincident centres: any normal will do, and no 0/0.
-                let n = if dist > 1e-12 * ri { d / dist } else { Vec3::x() };
-                let v_rel = (vel[i] + omega[i].cross(&(-n * ri))) - (vel[j] + omega[j].cross(&(n * rj)));
-                let g = ContactGeometry {
-                    normal: n,
-                    overlap,
-                    v_rel,
-                    omega_rel: omega[i] - omega[j],
-                    r_eff: ri * rj / (ri + rj),
-                    m_eff: mass[i] * mass[j] / (mass[i] + mass[j]),
-                    r_i: ri,
-                };
-                let c: ContactForce = inp.pp.force::<COH, ROLL>(&g, h, inp.dt);
-                *o = PairOut {
-                    force: c.force,
-                    torque_i: c.tangential_torque(&n, ri, overlap) + c.rolling,
-                    torque_j: c.tangential_torque(&n, rj, overlap) - c.rolling,
-                };
-                st.0 += 1;
-                st.1 = st.1.max(overlap / ri.min(rj));
+                *force = fi;
+                *torque = ti;
             }
             st
         })
         .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
 
-    // --- Per particle: body and fluid forces, walls, and the gather.
-    let (start, rev_start, rev) = (&list.start, &list.rev_start, &list.rev);
+    // --- Pass 2, per particle: body and fluid forces, walls, and the
+    // gather of the pair forces on the larger index, in a fixed order.
+    let (rev_start, rev) = (&list.rev_start, &list.rev);
     let po = &scratch.out;
     let cell = &p.cell;
     let fluid_on = inp.forces.drag || inp.forces.pressure_gradient || inp.forces.lift;
@@ -155,20 +181,16 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
             let mut st = (0usize, 0.0f64);
             for (m, ((force, torque), slots)) in force.iter_mut().zip(torque.iter_mut()).zip(walls.iter_mut()).enumerate() {
                 let i = chunk * CHUNK + m;
-                let mut f = inp.gravity * mass[i];
+                let mut f = *force + inp.gravity * mass[i];
                 if fluid_on {
                     let at = &inp.fluid[cell[i]];
                     let fl = fluid::fluid_force(&inp.forces, at, &vel[i], radius[i], inp.fluid_props);
                     f += fl.pressure + (at.u - vel[i]) * fl.beta + fl.explicit;
                 }
-                let mut t = Vec3::zeros();
-                for o in &po[start[i] as usize..start[i + 1] as usize] {
-                    f += o.force;
-                    t += o.torque_i;
-                }
+                let mut t = *torque;
                 for &k in &rev[rev_start[i] as usize..rev_start[i + 1] as usize] {
                     let o = &po[k as usize];
-                    f -= o.force;
+                    f += o.force_j;
                     t += o.torque_j;
                 }
                 let (nw, ratio) = wall_contacts::<COH, ROLL>(slots, pos[i], vel[i], omega[i], radius[i], mass[i], inp, &mut f, &mut t);
@@ -233,7 +255,7 @@ fn wall_contacts<const COH: bool, const ROLL: bool>(
         }
         let d = x - s.closest;
         let dist = d.norm();
-        let n = if dist > 1e-12 * r { d / dist } else { inp.walls.triangles[s.tri as usize].normal };
+        let n = if dist > 1e-12 * r { d * (1.0 / dist) } else { inp.walls.triangles[s.tri as usize].normal };
         let g = ContactGeometry { normal: n, overlap: s.overlap, v_rel: v + w.cross(&(-n * r)), omega_rel: w, r_eff: r, m_eff: m, r_i: r };
         let c = inp.pw.force::<COH, ROLL>(&g, &mut s.hist, inp.dt);
         *f += c.force;

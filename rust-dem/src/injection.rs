@@ -1,7 +1,7 @@
 //! Insertion of particles through a patch at a set rate, without overlaps.
 
 use crate::Vec3;
-use crate::config::{InjectionProps, InjectionVelocity};
+use crate::config::{InjectionProps, InjectionRate, InjectionVelocity};
 use crate::error::{DemError, Result};
 use crate::mesh::{FoamMesh, Location};
 use crate::neighbour::Periodicity;
@@ -27,6 +27,10 @@ pub struct InjectorState {
 #[derive(Debug, Clone)]
 pub struct Injector {
     props: InjectionProps,
+    /// Boundary faces of the patch and their owner cells.
+    faces: Vec<(usize, usize)>,
+    /// Patch area [m^2].
+    area: f64,
     /// Centre of the patch, inward unit normal, and two in-plane axes with half-extents.
     centre: Vec3,
     inward: Vec3,
@@ -65,8 +69,12 @@ impl Injector {
             let half = pts.iter().map(|q| (q - centre).dot(&e).abs()).fold(0.0, f64::max);
             axes[k] = (e, half);
         }
+        let faces: Vec<(usize, usize)> = (p.start..p.start + p.size).map(|f| (f, mesh.owner[f])).collect();
+        let area: f64 = faces.iter().map(|&(f, _)| face_area(mesh, f)).sum();
         Ok(Injector {
             props: props.clone(),
+            faces,
+            area,
             centre,
             inward,
             axes,
@@ -74,15 +82,29 @@ impl Injector {
         })
     }
 
-    /// True when particles are due over (t, t + dt] (the caller must then
-    /// expect the particle indices to change).
-    pub fn due(&self, t: f64, dt: f64) -> bool {
-        let (t0, t1) = (t.max(self.props.start_time), (t + dt).min(self.props.end_time));
-        self.state.owed + self.props.rate * (t1 - t0).max(0.0) >= 1.0
+    /// Fluid flow rate into the domain through the patch [m^3/s], from the
+    /// velocity of the cells next to it.
+    pub fn flow_rate(&self, mesh: &FoamMesh, fluid_u: &dyn Fn(usize) -> Vec3) -> f64 {
+        self.faces.iter().map(|&(f, c)| (-fluid_u(c).dot(&mesh.face_normals[f])).max(0.0) * face_area(mesh, f)).sum()
     }
 
-    /// Insert the particles due over (t, t + dt]. `fluid_u` gives the fluid
-    /// velocity of a cell; `next_id` is advanced for each new particle.
+    /// Particles per second now.
+    pub fn rate(&self, mesh: &FoamMesh, fluid_u: &dyn Fn(usize) -> Vec3, particle_volume: f64) -> f64 {
+        match self.props.rate {
+            InjectionRate::Fixed(r) => r,
+            InjectionRate::SolidsFraction(phi) => phi / (1.0 - phi) * self.flow_rate(mesh, fluid_u) / particle_volume,
+        }
+    }
+
+    /// True when particles are due over (t, t + dt] at `rate` (the caller
+    /// must then expect the particle indices to change).
+    pub fn due(&self, t: f64, dt: f64, rate: f64) -> bool {
+        let (t0, t1) = (t.max(self.props.start_time), (t + dt).min(self.props.end_time));
+        self.state.owed + rate * (t1 - t0).max(0.0) >= 1.0
+    }
+
+    /// Insert the particles due over (t, t + dt] at `rate` [1/s]. `fluid_u`
+    /// gives the fluid velocity of a cell; `next_id` is advanced for each new particle.
     #[allow(clippy::too_many_arguments)]
     pub fn inject(
         &mut self,
@@ -94,18 +116,21 @@ impl Injector {
         per: &Periodicity,
         (radius, mass): (f64, f64),
         fluid_u: &dyn Fn(usize) -> Vec3,
+        rate: f64,
         next_id: &mut u64,
     ) -> usize {
         let (t0, t1) = (t.max(self.props.start_time), (t + dt).min(self.props.end_time));
         if t1 > t0 {
-            self.state.owed += self.props.rate * (t1 - t0);
+            self.state.owed += rate * (t1 - t0);
         }
+        let mean = self.inward * (self.flow_rate(mesh, fluid_u) / self.area.max(1e-300));
         let mut placed = 0;
         while self.state.owed >= 1.0 {
             match self.try_place(p, mesh, walls, per, radius) {
                 Some((x, c)) => {
                     let v = match &self.props.velocity {
                         InjectionVelocity::Fluid => fluid_u(c),
+                        InjectionVelocity::MeanFlow => mean,
                         InjectionVelocity::Fixed(v) => *v,
                     };
                     p.push(*next_id, x, v, radius, mass, c);
@@ -122,6 +147,11 @@ impl Injector {
             }
         }
         placed
+    }
+
+    /// Particles owed and not yet placed (deferred for lack of room).
+    pub fn backlog(&self) -> f64 {
+        self.state.owed
     }
 
     fn try_place(&mut self, p: &Particles, mesh: &FoamMesh, walls: &Walls, per: &Periodicity, r: f64) -> Option<(Vec3, usize)> {
@@ -147,4 +177,14 @@ impl Injector {
         }
         None
     }
+}
+
+/// Area of face `f` [m^2] (Newell's method).
+fn face_area(mesh: &FoamMesh, f: usize) -> f64 {
+    let pts: Vec<Vec3> = mesh.face(f).collect();
+    let mut a = Vec3::zeros();
+    for k in 0..pts.len() {
+        a += pts[k].cross(&pts[(k + 1) % pts.len()]);
+    }
+    0.5 * a.norm()
 }

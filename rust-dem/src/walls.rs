@@ -60,6 +60,32 @@ impl Triangle {
     }
 }
 
+/// The triangles of the named mesh patches; a name missing from the mesh is
+/// an error that lists the mesh's patches.
+pub fn patch_triangles(mesh: &FoamMesh, patch_names: &[String], source: &str) -> Result<Vec<Triangle>> {
+    let mut triangles = Vec::new();
+    for name in patch_names {
+        let Some(pi) = mesh.patch_index(name) else {
+            let have: Vec<&str> = mesh.patches.iter().map(|p| p.name.as_str()).collect();
+            return Err(DemError::Input(format!(
+                "{source}: wall patch '{name}' is not in the mesh; the mesh has patches: {}",
+                have.join(", ")
+            )));
+        };
+        let p = &mesh.patches[pi];
+        for f in p.start..p.start + p.size {
+            let pts: Vec<Vec3> = mesh.face(f).collect();
+            // Boundary normals point out of the owner cell, i.e. out of the
+            // fluid: the wall normal into the fluid is the opposite.
+            let normal = -mesh.face_normals[f];
+            for k in 1..pts.len().saturating_sub(1) {
+                triangles.push(Triangle { a: pts[0], b: pts[k], c: pts[k + 1], normal });
+            }
+        }
+    }
+    Ok(triangles)
+}
+
 /// All wall triangles, binned on a uniform grid for the contact search.
 #[derive(Debug, Clone)]
 pub struct Walls {
@@ -77,27 +103,7 @@ impl Walls {
     /// blockMesh faces are planar quads). `reach` is the largest distance at
     /// which a particle can touch a wall (its radius), used for the bins.
     pub fn from_mesh(mesh: &FoamMesh, patch_names: &[String], reach: f64, source: &str) -> Result<Walls> {
-        let mut triangles = Vec::new();
-        for name in patch_names {
-            let Some(pi) = mesh.patch_index(name) else {
-                let have: Vec<&str> = mesh.patches.iter().map(|p| p.name.as_str()).collect();
-                return Err(DemError::Input(format!(
-                    "{source}: wall patch '{name}' is not in the mesh; the mesh has patches: {}",
-                    have.join(", ")
-                )));
-            };
-            let p = &mesh.patches[pi];
-            for f in p.start..p.start + p.size {
-                let pts: Vec<Vec3> = mesh.face(f).collect();
-                // Boundary normals point out of the owner cell, i.e. out of the
-                // fluid: the wall normal into the fluid is the opposite.
-                let normal = -mesh.face_normals[f];
-                for k in 1..pts.len().saturating_sub(1) {
-                    triangles.push(Triangle { a: pts[0], b: pts[k], c: pts[k + 1], normal });
-                }
-            }
-        }
-        Ok(Self::from_triangles(triangles, mesh.bounds, reach))
+        Ok(Self::from_triangles(patch_triangles(mesh, patch_names, source)?, mesh.bounds, reach))
     }
 
     /// Bin the triangles on a grid of spacing about 2 `reach` over `bounds`.
@@ -151,6 +157,53 @@ impl Walls {
     }
 }
 
+/// Read the triangles of an STL file, ASCII or binary [m]. Normals are taken
+/// from the vertex order (right-hand rule), as the stored normals are often
+/// missing or wrong; degenerate triangles are skipped.
+pub fn read_stl(path: &std::path::Path) -> Result<Vec<Triangle>> {
+    let data = std::fs::read(path).map_err(|e| DemError::Io(format!("{}: {e}", path.display())))?;
+    let mut corners: Vec<[Vec3; 3]> = Vec::new();
+    let binary_size = |n: usize| 84 + 50 * n;
+    let n_bin = if data.len() >= 84 { u32::from_le_bytes([data[80], data[81], data[82], data[83]]) as usize } else { 0 };
+    if data.len() >= 84 && binary_size(n_bin) == data.len() {
+        for t in 0..n_bin {
+            let b = &data[84 + 50 * t..];
+            let f = |k: usize| f32::from_le_bytes([b[4 * k], b[4 * k + 1], b[4 * k + 2], b[4 * k + 3]]) as f64;
+            corners.push([Vec3::new(f(3), f(4), f(5)), Vec3::new(f(6), f(7), f(8)), Vec3::new(f(9), f(10), f(11))]);
+        }
+    } else {
+        let text = String::from_utf8_lossy(&data);
+        let mut v: Vec<Vec3> = Vec::new();
+        for (k, line) in text.lines().enumerate() {
+            let mut w = line.split_whitespace();
+            if w.next() == Some("vertex") {
+                let xyz: Vec<f64> = w.map(|t| t.parse::<f64>()).collect::<std::result::Result<_, _>>().map_err(|_| {
+                    DemError::Input(format!("{} line {}: bad vertex '{}'", path.display(), k + 1, line.trim()))
+                })?;
+                if xyz.len() != 3 {
+                    return Err(DemError::Input(format!("{} line {}: a vertex needs 3 coordinates", path.display(), k + 1)));
+                }
+                v.push(Vec3::new(xyz[0], xyz[1], xyz[2]));
+                if v.len() == 3 {
+                    corners.push([v[0], v[1], v[2]]);
+                    v.clear();
+                }
+            }
+        }
+        if corners.is_empty() {
+            return Err(DemError::Input(format!("{}: no triangles (neither binary nor ASCII STL)", path.display())));
+        }
+    }
+    Ok(corners
+        .into_iter()
+        .filter_map(|[a, b, c]| {
+            let n = (b - a).cross(&(c - a));
+            let m = n.norm();
+            (m > 0.0).then(|| Triangle { a, b, c, normal: n * (1.0 / m) })
+        })
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -163,6 +216,28 @@ mod tests {
         assert_eq!(t.closest_point(&Vec3::new(0.5, -1.0, 0.3)), Vec3::new(0.5, 0.0, 0.0));
         let q = t.closest_point(&Vec3::new(1.0, 1.0, 0.0));
         assert!((q - Vec3::new(0.5, 0.5, 0.0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn stl_ascii_and_binary_give_the_same_triangles() {
+        let dir = std::env::temp_dir().join(format!("rdem-stl-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let ascii = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+        std::fs::write(dir.join("a.stl"), ascii).unwrap();
+        let mut bin = vec![0u8; 80];
+        bin.extend(1u32.to_le_bytes());
+        for v in [0f32, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+            bin.extend(v.to_le_bytes());
+        }
+        bin.extend([0u8, 0]);
+        std::fs::write(dir.join("b.stl"), bin).unwrap();
+        let a = read_stl(&dir.join("a.stl")).unwrap();
+        let b = read_stl(&dir.join("b.stl")).unwrap();
+        assert_eq!(a.len(), 1);
+        assert_eq!(b.len(), 1);
+        assert_eq!((a[0].a, a[0].b, a[0].c, a[0].normal), (b[0].a, b[0].b, b[0].c, b[0].normal));
+        assert_eq!(a[0].normal, Vec3::z());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

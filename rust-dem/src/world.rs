@@ -158,7 +158,11 @@ impl World {
             None => mesh.patches.iter().filter(|p| p.kind == "wall").map(|p| p.name.clone()).collect(),
         };
         let r = self.settings.particles.radius();
-        let walls = Walls::from_mesh(&mesh, &names, r + self.settings.skin, &src)?;
+        let mut triangles = crate::walls::patch_triangles(&mesh, &names, &src)?;
+        for file in &self.settings.walls.stl {
+            triangles.extend(crate::walls::read_stl(&self.case_dir.join(file))?);
+        }
+        let walls = Walls::from_triangles(triangles, mesh.bounds, r + self.settings.skin);
         let (lo, hi) = mesh.bounds;
         let per = Periodicity { lo, len: hi - lo, axes: self.settings.periodic };
         for k in 0..3 {
@@ -242,6 +246,7 @@ impl World {
         let text = std::fs::read_to_string(path).map_err(|e| DemError::Io(format!("{}: {e}", path.display())))?;
         let rho = self.settings.particles.density;
         let mut n = 0;
+        let mut lines = Vec::new();
         for (k, line) in text.lines().enumerate() {
             let line = line.split('#').next().unwrap_or("").trim();
             if line.is_empty() {
@@ -257,9 +262,61 @@ impl World {
             let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
             self.add_particle_sized(Vec3::new(v[0], v[1], v[2]), Vec3::zeros(), r, m)
                 .map_err(|e| DemError::Input(format!("{} line {}: {e}", path.display(), k + 1)))?;
+            lines.push(k + 1);
             n += 1;
         }
+        // Overlaps: a settled bed has small ones; one above overlapWarning
+        // of the radius means a bad file and is refused.
+        let (worst, where_) = self.worst_overlap(self.particles.len() - n);
+        let limit = self.settings.contact.overlap_warning;
+        if worst > limit {
+            let (a, b) = where_;
+            let what = match b {
+                Some(b) => format!("particles on lines {} and {}", lines[a], lines[b]),
+                None => format!("the particle on line {} and a wall", lines[a]),
+            };
+            return Err(DemError::Input(format!(
+                "{}: {what} overlap by {:.0} % of the radius (overlapWarning {:.0} %); move them apart",
+                path.display(),
+                100.0 * worst,
+                100.0 * limit
+            )));
+        }
+        if worst > 0.0 {
+            eprintln!("rust-dem: {}: {n} particles, largest initial overlap {:.2} % of the radius", path.display(), 100.0 * worst);
+        }
         Ok(n)
+    }
+
+    /// Largest overlap / radius among the particles from index `first` on,
+    /// with each other or the walls; and where (indices relative to `first`;
+    /// None for a wall).
+    fn worst_overlap(&self, first: usize) -> (f64, (usize, Option<usize>)) {
+        let Some(geo) = self.geometry.as_ref() else { return (0.0, (0, None)) };
+        let p = &self.particles;
+        let pos = &p.pos[first..];
+        let mut worst = (0.0, (0, None));
+        let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
+        let mut pairs = Vec::new();
+        crate::neighbour::CellList::default().pairs(pos, 2.0 * r_max, &geo.per, &mut pairs);
+        for (a, b) in pairs {
+            let (a, b) = (a as usize, b as usize);
+            let (ra, rb) = (p.radius[first + a], p.radius[first + b]);
+            let ov = (ra + rb - geo.per.separation(&pos[a], &pos[b]).norm()) / ra.min(rb);
+            if ov > worst.0 {
+                worst = (ov, (a, Some(b)));
+            }
+        }
+        for (a, x) in pos.iter().enumerate() {
+            let r = p.radius[first + a];
+            for &t in geo.walls.candidates(x) {
+                let ov = (r - (x - geo.walls.triangles[t].closest_point(x)).norm()) / r;
+                if ov > worst.0 {
+                    worst = (ov, (a, None));
+                }
+            }
+        }
+        worst
     }
 
     /// The mesh (after `set_mesh`).
@@ -331,10 +388,12 @@ impl World {
             let fluid = &self.fluid;
             // Indices change when particles are added: keep the contact
             // histories by id first.
-            if inj.due(self.time, dt) {
+            let u = |c: usize| fluid[c].u;
+            let rate = inj.rate(&geo.mesh, &u, self.settings.particles.volume());
+            if inj.due(self.time, dt, rate) {
                 self.contacts.invalidate(&self.particles);
             }
-            let placed = inj.inject(self.time, dt, &mut self.particles, &geo.mesh, &geo.walls, &geo.per, (r, m), &|c| fluid[c].u, &mut self.next_id);
+            let placed = inj.inject(self.time, dt, &mut self.particles, &geo.mesh, &geo.walls, &geo.per, (r, m), &u, rate, &mut self.next_id);
             self.stats.injected += placed as u64;
             if placed > 0 {
                 // New particles get their forces before the first half kick.
@@ -342,15 +401,21 @@ impl World {
             }
         }
 
+        let exchange = self.settings.coupling.forces.drag || self.settings.coupling.forces.lift;
         for _ in 0..n_sub {
             self.kick(0.5 * h);
-            self.drift(geo, h)?;
+            self.drift(geo, h);
             self.compute_forces(geo, h);
             self.kick(0.5 * h);
-            self.accumulate_exchange();
+            if exchange {
+                self.accumulate_exchange();
+            }
             self.time += h;
             self.check_finite()?;
         }
+        // Cells are found once per CFD step: the fluid fields are held over
+        // its sub-steps, and particles move a fraction of a cell in it.
+        self.locate(geo);
 
         // Void fraction from the end-of-step positions.
         if self.void_fraction_on {
@@ -411,32 +476,38 @@ impl World {
         });
     }
 
-    /// Move, wrap across periodic planes, find the new cells and remove the
-    /// particles that left through an outflow patch.
-    fn drift(&mut self, geo: &Geometry, h: f64) -> Result<()> {
+    /// Move and wrap across periodic planes.
+    fn drift(&mut self, geo: &Geometry, h: f64) {
         let p = &mut self.particles;
         let vel = &p.vel;
-        // Cells are found in parallel; None marks a particle that left the mesh.
+        self.pool.install(|| {
+            p.pos.par_iter_mut().zip(vel.par_iter()).for_each(|(x, v)| {
+                *x += v * h;
+                geo.per.wrap(x);
+            })
+        });
+    }
+
+    /// Find the particles' cells and remove those that left through an
+    /// outflow patch (or, reported, through anything else).
+    fn locate(&mut self, geo: &Geometry) {
+        let p = &mut self.particles;
         let exits: Vec<(usize, usize)> = self.pool.install(|| {
             p.pos
-                .par_iter_mut()
+                .par_iter()
                 .zip(p.cell.par_iter_mut())
                 .enumerate()
-                .filter_map(|(i, (x, c))| {
-                    *x += vel[i] * h;
-                    geo.per.wrap(x);
-                    match geo.mesh.locate(x, *c) {
-                        Location::Cell(nc) => {
-                            *c = nc;
-                            None
-                        }
-                        Location::Outside { face } => Some((i, face)),
+                .filter_map(|(i, (x, c))| match geo.mesh.locate(x, *c) {
+                    Location::Cell(nc) => {
+                        *c = nc;
+                        None
                     }
+                    Location::Outside { face } => Some((i, face)),
                 })
                 .collect()
         });
         if exits.is_empty() {
-            return Ok(());
+            return;
         }
         let mut remove = vec![false; p.len()];
         for &(i, face) in &exits {
@@ -456,7 +527,6 @@ impl World {
         }
         self.contacts.invalidate(p);
         p.retain(&remove);
-        Ok(())
     }
 
     /// Gravity, fluid and contact forces at the current positions; the
@@ -498,17 +568,16 @@ impl World {
 
     fn check_finite(&self) -> Result<()> {
         let p = &self.particles;
-        for i in 0..p.len() {
-            let ok = p.pos[i].iter().chain(p.vel[i].iter()).chain(p.omega[i].iter()).all(|v| v.is_finite());
-            if !ok {
-                return Err(DemError::Physics(format!(
-                    "particle {} has a non-finite position, velocity or spin at t = {} s (cell {}); \
-                     the DEM step ({:e} s) may be too large for these contacts",
-                    p.id[i], self.time, p.cell[i], self.dem_dt
-                )));
-            }
+        let finite = |i: usize| p.pos[i].iter().chain(p.vel[i].iter()).chain(p.omega[i].iter()).all(|v| v.is_finite());
+        let bad = self.pool.install(|| (0..p.len()).into_par_iter().find_first(|&i| !finite(i)));
+        match bad {
+            Some(i) => Err(DemError::Physics(format!(
+                "particle {} has a non-finite position, velocity or spin at t = {} s (cell {}); \
+                 the DEM step ({:e} s) may be too large for these contacts",
+                p.id[i], self.time, p.cell[i], self.dem_dt
+            ))),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     /// Write the coupling fields of the last step (averaged over its sub-steps).

@@ -133,7 +133,18 @@ pub struct ContactLaw {
     pub lubrication: Option<Joseph>,
     /// Fluid viscosity for the lubrication Stokes number [Pa s].
     pub viscosity: f64,
+    /// sqrt(S_t / S_n): 4 G*/E* for Hertz-Mindlin, k_t/k_n for linear.
+    sqrt_stiffness_ratio: f64,
     table: &'static DampingTable,
+}
+
+impl Normal {
+    fn sqrt_stiffness_ratio(&self) -> f64 {
+        match *self {
+            Normal::Hertz { e_star, g_star } => (4.0 * g_star / e_star).sqrt(),
+            Normal::Linear { k_n, k_t } => (k_t / k_n).sqrt(),
+        }
+    }
 }
 
 /// Forces of one contact on particle i (the partner gets the opposite).
@@ -208,7 +219,7 @@ impl ContactLaw {
             crate::config::CohesionModel::None => (0.0, 0.0),
             crate::config::CohesionModel::Constant { energy, wall_energy, .. } => (energy, wall_energy),
         };
-        let make = |normal, friction, energy| ContactLaw {
+        let make = |normal: Normal, friction, energy| ContactLaw {
             normal,
             damping_dry: table.coefficient(c.restitution),
             damping_t: damping_closed_form(c.tangential_restitution),
@@ -221,6 +232,7 @@ impl ContactLaw {
             },
             lubrication,
             viscosity: s.fluid_viscosity,
+            sqrt_stiffness_ratio: normal.sqrt_stiffness_ratio(),
             table,
         };
         (make(normal_pp, c.friction, gamma), make(normal_pw, c.wall_friction, gamma_w))
@@ -258,16 +270,19 @@ impl ContactLaw {
         let n = g.normal;
         let delta = g.overlap;
         // Elastic force, normal stiffness S_n (for damping) and tangential stiffness S_t.
-        let (f_el, s_n, s_t) = match self.normal {
+        let (f_el, s_n, s_t, t_by_n) = match self.normal {
             Normal::Hertz { e_star, g_star } => {
                 let a = (g.r_eff * delta).sqrt();
                 let s_n = 2.0 * e_star * a;
-                (2.0 / 3.0 * s_n * delta, s_n, 8.0 * g_star * a)
+                (2.0 / 3.0 * s_n * delta, s_n, 8.0 * g_star * a, self.sqrt_stiffness_ratio)
             }
-            Normal::Linear { k_n, k_t } => (k_n * delta, k_n, k_t),
+            Normal::Linear { k_n, k_t } => (k_n * delta, k_n, k_t, self.sqrt_stiffness_ratio),
         };
-        let gamma_n = h.damping * (s_n * g.m_eff).sqrt();
-        let gamma_t = self.damping_t * (s_t * g.m_eff).sqrt();
+        // gamma = c sqrt(S m*); sqrt(S_t m*) = sqrt(S_t / S_n) sqrt(S_n m*),
+        // and S_t / S_n is a constant of the law.
+        let root = (s_n * g.m_eff).sqrt();
+        let gamma_n = h.damping * root;
+        let gamma_t = self.damping_t * t_by_n * root;
 
         let v_n = g.v_rel.dot(&n);
         let v_t = g.v_rel - n * v_n;
@@ -276,11 +291,12 @@ impl ContactLaw {
         let f_c = if COHESION { self.cohesion_force(g) } else { 0.0 };
 
         // Rotate the spring into the tangent plane, keeping its length.
-        let len2 = h.xi.norm_squared();
-        if len2 > 0.0 {
-            let proj = h.xi - n * h.xi.dot(&n);
-            let pl2 = proj.norm_squared();
-            h.xi = if pl2 > 0.0 { proj * (len2 / pl2).sqrt() } else { Vec3::zeros() };
+        let xn = h.xi.dot(&n);
+        if xn != 0.0 {
+            let len2 = h.xi.norm_squared();
+            let proj = h.xi - n * xn;
+            let pl2 = len2 - xn * xn;
+            h.xi = if pl2 > 1e-12 * len2 { proj * (len2 / pl2).sqrt() } else { Vec3::zeros() };
         }
         h.xi += v_t * dt;
         let mut f_t = -h.xi * s_t - v_t * gamma_t;
@@ -292,7 +308,7 @@ impl ContactLaw {
             let ft = ft2.sqrt();
             f_t *= cap / ft;
             // On slip the spring is rescaled to carry the capped force.
-            h.xi = if s_t > 0.0 { -(f_t + v_t * gamma_t) / s_t } else { Vec3::zeros() };
+            h.xi = if s_t > 0.0 { -(f_t + v_t * gamma_t) * (1.0 / s_t) } else { Vec3::zeros() };
         }
 
         let force = n * (f_rep - f_c) + f_t;
@@ -325,6 +341,7 @@ mod tests {
             cohesion_radius: CohesionRadius::Particle,
             lubrication: None,
             viscosity: 1e-3,
+            sqrt_stiffness_ratio: (1.6f64).sqrt(),
             table: t,
         }
     }
