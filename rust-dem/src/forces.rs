@@ -226,15 +226,36 @@ fn wall_contacts<const COH: bool, const ROLL: bool>(
     if slots.is_empty() {
         return (0, 0.0);
     }
-    // Pass 1: geometry, and which contacts are distinct.
+    // Pass 1: geometry of every candidate.
+    for s in slots.iter_mut() {
+        let (q, interior) = inp.walls.triangles[s.tri as usize].closest_point_region(&x);
+        s.closest = q;
+        s.interior = interior;
+        s.overlap = r - (x - q).norm();
+    }
+    // Which contacts are distinct: a contact on a face interior counts; one
+    // on an edge or vertex is the same physical contact as a face contact
+    // whose plane holds its point (the neighbouring triangle of a flat face,
+    // or the flat side of a convex edge), or as an earlier edge contact at
+    // the same point; such duplicates are dropped.
     for k in 0..slots.len() {
-        let q = inp.walls.triangles[slots[k].tri as usize].closest_point(&x);
-        let mut overlap = r - (x - q).norm();
-        if overlap > 0.0 && slots[..k].iter().any(|s| s.overlap > 0.0 && (s.closest - q).norm_squared() < 1e-18 * r * r) {
-            overlap = 0.0; // duplicate of an earlier slot
+        if slots[k].overlap <= 0.0 || slots[k].interior {
+            continue;
         }
-        slots[k].closest = q;
-        slots[k].overlap = overlap;
+        let q = slots[k].closest;
+        let tol = 1e-9 * r;
+        let duplicate = slots.iter().enumerate().any(|(m, s)| {
+            m != k
+                && s.overlap > 0.0
+                && if s.interior {
+                    (q - s.closest).dot(&inp.walls.triangles[s.tri as usize].normal).abs() < tol
+                } else {
+                    m < k && (s.closest - q).norm_squared() < tol * tol
+                }
+        });
+        if duplicate {
+            slots[k].overlap = 0.0;
+        }
     }
     // Pass 2: a new contact takes over the history of one that just ended
     // (the same physical contact moving to a neighbouring triangle).

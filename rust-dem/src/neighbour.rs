@@ -204,6 +204,8 @@ pub struct WallSlot {
     pub closest: Vec3,
     /// Overlap this step [m] (<= 0: no contact).
     pub overlap: f64,
+    /// The closest point is inside the face (not on an edge or vertex).
+    pub interior: bool,
 }
 
 /// Verlet list: every pair closer than the contact distance plus the skin,
@@ -247,8 +249,11 @@ impl NeighbourList {
         if !self.valid || self.x_build.len() != pos.len() {
             return true;
         }
+        // Plain displacement, not the periodic one: a particle wrapped across
+        // a periodic plane needs the wall candidates of its new side.
+        let _ = per;
         let lim2 = 0.25 * skin * skin;
-        pos.iter().zip(&self.x_build).any(|(x, x0)| per.separation(x, x0).norm_squared() > lim2)
+        pos.iter().zip(&self.x_build).any(|(x, x0)| (x - x0).norm_squared() > lim2)
     }
 
     /// Histories of the contacts active now, by key.
@@ -352,7 +357,7 @@ impl NeighbourList {
             for &t in walls.candidates(&x) {
                 if (x - walls.triangles[t].closest_point(&x)).norm_squared() < reach * reach {
                     let hist = known.get(&(p.id[i], WALL | t as u64)).copied().unwrap_or_default();
-                    self.walls[i].push(WallSlot { tri: t as u32, hist, closest: Vec3::zeros(), overlap: 0.0 });
+                    self.walls[i].push(WallSlot { tri: t as u32, hist, closest: Vec3::zeros(), overlap: 0.0, interior: false });
                 }
             }
         }

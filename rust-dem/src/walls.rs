@@ -22,6 +22,12 @@ impl Triangle {
     /// Closest point of the triangle to `p` (region tests on the barycentric
     /// coordinates: vertex, edge or face region).
     pub fn closest_point(&self, p: &Vec3) -> Vec3 {
+        self.closest_point_region(p).0
+    }
+
+    /// Closest point, and true when it lies inside the face (not on an edge
+    /// or a vertex).
+    pub fn closest_point_region(&self, p: &Vec3) -> (Vec3, bool) {
         let (a, b, c) = (self.a, self.b, self.c);
         let ab = b - a;
         let ac = c - a;
@@ -29,34 +35,34 @@ impl Triangle {
         let d1 = ab.dot(&ap);
         let d2 = ac.dot(&ap);
         if d1 <= 0.0 && d2 <= 0.0 {
-            return a;
+            return (a, false);
         }
         let bp = p - b;
         let d3 = ab.dot(&bp);
         let d4 = ac.dot(&bp);
         if d3 >= 0.0 && d4 <= d3 {
-            return b;
+            return (b, false);
         }
         let vc = d1 * d4 - d3 * d2;
         if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-            return a + ab * (d1 / (d1 - d3));
+            return (a + ab * (d1 / (d1 - d3)), false);
         }
         let cp = p - c;
         let d5 = ab.dot(&cp);
         let d6 = ac.dot(&cp);
         if d6 >= 0.0 && d5 <= d6 {
-            return c;
+            return (c, false);
         }
         let vb = d5 * d2 - d1 * d6;
         if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-            return a + ac * (d2 / (d2 - d6));
+            return (a + ac * (d2 / (d2 - d6)), false);
         }
         let va = d3 * d6 - d5 * d4;
         if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-            return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+            return (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))), false);
         }
         let denom = 1.0 / (va + vb + vc);
-        a + ab * (vb * denom) + ac * (vc * denom)
+        (a + ab * (vb * denom) + ac * (vc * denom), true)
     }
 }
 

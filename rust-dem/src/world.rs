@@ -73,7 +73,7 @@ pub struct World {
     satellites: Vec<Vec3>,
     scratch: PairScratch,
     overlap_warned: bool,
-    pool: rayon::ThreadPool,
+    pool: std::sync::Arc<rayon::ThreadPool>,
 }
 
 /// Mesh-derived state, available once the mesh is set.
@@ -144,7 +144,7 @@ impl World {
             satellites: coupling::satellite_points(),
             scratch: PairScratch::default(),
             overlap_warned: false,
-            pool,
+            pool: std::sync::Arc::new(pool),
             settings,
         })
     }
@@ -366,7 +366,10 @@ impl World {
         let Some(geo) = self.geometry.take() else {
             return Err(DemError::State("evolve called before the mesh was set".into()));
         };
-        let result = self.evolve_with(&geo, dt);
+        // The whole step runs inside the world's pool: its parallel loops
+        // then need no hop between threads.
+        let pool = self.pool.clone();
+        let result = pool.install(|| self.evolve_with(&geo, dt));
         self.geometry = Some(geo);
         result
     }
@@ -468,11 +471,9 @@ impl World {
     fn kick(&mut self, h: f64) {
         let p = &mut self.particles;
         let (force, torque, mass, radius) = (&p.force, &p.torque, &p.mass, &p.radius);
-        self.pool.install(|| {
-            p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).enumerate().for_each(|(i, (v, w))| {
-                *v += force[i] * (h / mass[i]);
-                *w += torque[i] * (h / (0.4 * mass[i] * radius[i] * radius[i]));
-            });
+        p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).enumerate().for_each(|(i, (v, w))| {
+            *v += force[i] * (h / mass[i]);
+            *w += torque[i] * (h / (0.4 * mass[i] * radius[i] * radius[i]));
         });
     }
 
@@ -480,11 +481,9 @@ impl World {
     fn drift(&mut self, geo: &Geometry, h: f64) {
         let p = &mut self.particles;
         let vel = &p.vel;
-        self.pool.install(|| {
-            p.pos.par_iter_mut().zip(vel.par_iter()).for_each(|(x, v)| {
-                *x += v * h;
-                geo.per.wrap(x);
-            })
+        p.pos.par_iter_mut().zip(vel.par_iter()).for_each(|(x, v)| {
+            *x += v * h;
+            geo.per.wrap(x);
         });
     }
 
@@ -492,20 +491,19 @@ impl World {
     /// outflow patch (or, reported, through anything else).
     fn locate(&mut self, geo: &Geometry) {
         let p = &mut self.particles;
-        let exits: Vec<(usize, usize)> = self.pool.install(|| {
-            p.pos
-                .par_iter()
-                .zip(p.cell.par_iter_mut())
-                .enumerate()
-                .filter_map(|(i, (x, c))| match geo.mesh.locate(x, *c) {
-                    Location::Cell(nc) => {
-                        *c = nc;
-                        None
-                    }
-                    Location::Outside { face } => Some((i, face)),
-                })
-                .collect()
-        });
+        let exits: Vec<(usize, usize)> = p
+            .pos
+            .par_iter()
+            .zip(p.cell.par_iter_mut())
+            .enumerate()
+            .filter_map(|(i, (x, c))| match geo.mesh.locate(x, *c) {
+                Location::Cell(nc) => {
+                    *c = nc;
+                    None
+                }
+                Location::Outside { face } => Some((i, face)),
+            })
+            .collect();
         if exits.is_empty() {
             return;
         }
@@ -548,7 +546,7 @@ impl World {
             dt: h,
         };
         let (p, list, scratch) = (&mut self.particles, &mut self.contacts, &mut self.scratch);
-        let st = self.pool.install(|| forces::evaluate(p, list, scratch, &inp));
+        let st = forces::evaluate(p, list, scratch, &inp);
         self.stats.contacts = st.contacts;
         self.stats.max_overlap_ratio = self.stats.max_overlap_ratio.max(st.max_overlap_ratio);
     }
@@ -569,7 +567,7 @@ impl World {
     fn check_finite(&self) -> Result<()> {
         let p = &self.particles;
         let finite = |i: usize| p.pos[i].iter().chain(p.vel[i].iter()).chain(p.omega[i].iter()).all(|v| v.is_finite());
-        let bad = self.pool.install(|| (0..p.len()).into_par_iter().find_first(|&i| !finite(i)));
+        let bad = (0..p.len()).into_par_iter().find_first(|&i| !finite(i));
         match bad {
             Some(i) => Err(DemError::Physics(format!(
                 "particle {} has a non-finite position, velocity or spin at t = {} s (cell {}); \

@@ -17,8 +17,10 @@
 //! Sign conventions: walls are the `zmin` patch (normal +z into the domain);
 //! a sphere moving in +x on it rolls without slip with omega_y = +v/r.
 //!
-//! Every tolerance is stated next to the test with the reason for it. Tests
-//! marked `#[ignore]` fail because of a library bug described in the reason.
+//! Every tolerance is stated next to the test with the reason for it. The
+//! edge, slip and periodic-wall tests are regression tests of bugs these
+//! tests found (double-counted edge contacts, friction pushing along the slip,
+//! wall candidates lost after a periodic wrap).
 
 use rust_dem::{World, Vec3, config::Settings, mesh::FoamMesh};
 use std::f64::consts::PI;
@@ -421,11 +423,11 @@ fn impact_on_an_internal_edge_or_vertex_counts_once() {
 /// (tolerance 0.5 %: the two impacts are the same continuous problem, the
 /// step is t_c/200). Measured at v = 1 m/s, e = 0.8, s = 5 um: e' = 0.733
 /// instead of 0.800, contact 21 % shorter, largest overlap 26 % smaller,
-/// 2 contacts reported; the effect disappears for s > ~60 um = sqrt(2 r delta_max).
+/// 2 contacts reported; the effect disappears for s > sqrt(2 r delta_max) = 54 um.
 /// A sphere rolling or sliding on a meshed wall gets such a kick (normal force
 /// up to 3.3 m g at rest on the floor) at every triangle edge it crosses.
 #[test]
-#[ignore = "library bug: src/forces.rs wall_contacts counts a contact twice near an internal edge of a flat wall (closest points on the shared edge are not merged); e drops 0.80 -> 0.73"]
+
 fn impact_beside_an_internal_edge_feels_one_contact() {
     let v = 1.0;
     let tc = hertz_duration(mass(), R, e_star_pw(), v);
@@ -630,7 +632,7 @@ fn oblique_impact_at_small_angles_respects_the_coulomb_limit() {
 /// |dv_t / (f (1+e) v_n) - 1| < 3 % (the tolerance of the gross-sliding test)
 /// for tangentialRestitution 0.3 at tan theta = 8. Step t_c / 200.
 #[test]
-#[ignore = "library bug: src/contact/mod.rs ContactLaw::force rescales the tangential spring against the slip when the dashpot exceeds the Coulomb cap, so friction pushes along the slip for several steps (sliding impulse 4.8 % short of f*J_n with tangentialRestitution 0.3)"]
+
 fn friction_never_pushes_along_the_slip() {
     let (f, e, vn) = (0.3, 0.8, 0.1);
     for (damping, tan) in [("", 3.0), ("tangentialRestitution 0.3;", 8.0)] {
@@ -756,7 +758,7 @@ fn rolling_resistance_decelerates_at_five_sevenths_mu_r_g() {
 /// contact at every step and the overlap within 0.5-1.5 times the static
 /// overlap (it is within 1.04 of it away from the periodic plane).
 #[test]
-#[ignore = "library bug: wall candidates are not refreshed when a particle wraps across a periodic plane (src/neighbour.rs needs_rebuild uses the periodic separation); a slow sphere rolling across it loses the floor for 3 ms and is lost"]
+
 fn rolling_across_a_periodic_plane_keeps_the_floor() {
     let dt = 2e-6;
     let l = 2e-3;

@@ -307,8 +307,10 @@ impl ContactLaw {
         if ft2 > cap * cap {
             let ft = ft2.sqrt();
             f_t *= cap / ft;
-            // On slip the spring is rescaled to carry the capped force.
-            h.xi = if s_t > 0.0 { -(f_t + v_t * gamma_t) * (1.0 / s_t) } else { Vec3::zeros() };
+            // On slip the spring alone carries the capped force (as LIGGGHTS
+            // does), so that it always points against the slip; including the
+            // damping here would leave a spring pushing along the slip.
+            h.xi = if s_t > 0.0 { -f_t * (1.0 / s_t) } else { Vec3::zeros() };
         }
 
         let force = n * (f_rep - f_c) + f_t;
