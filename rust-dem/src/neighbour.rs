@@ -249,11 +249,8 @@ impl NeighbourList {
         if !self.valid || self.x_build.len() != pos.len() {
             return true;
         }
-        // Plain displacement, not the periodic one: a particle wrapped across
-        // a periodic plane needs the wall candidates of its new side.
-        let _ = per;
         let lim2 = 0.25 * skin * skin;
-        pos.iter().zip(&self.x_build).any(|(x, x0)| (x - x0).norm_squared() > lim2)
+        pos.iter().zip(&self.x_build).any(|(x, x0)| per.separation(x, x0).norm_squared() > lim2)
     }
 
     /// Histories of the contacts active now, by key.
@@ -287,6 +284,21 @@ impl NeighbourList {
             self.pending = self.active(p);
         }
         self.valid = false;
+    }
+
+    /// A particle that wrapped across a periodic plane needs the wall
+    /// triangles of its new side as candidates too (its old ones stay until
+    /// the next build, so their histories can pass on).
+    pub fn add_wall_candidates(&mut self, i: usize, x: &Vec3, reach: f64, walls: &Walls) {
+        if !self.valid || i >= self.walls.len() {
+            return;
+        }
+        for &t in walls.candidates(x) {
+            let slots = &mut self.walls[i];
+            if slots.iter().all(|s| s.tri as usize != t) && (x - walls.triangles[t].closest_point(x)).norm_squared() < reach * reach {
+                slots.push(WallSlot { tri: t as u32, hist: History::default(), closest: Vec3::zeros(), overlap: 0.0, interior: false });
+            }
+        }
     }
 
     /// Positions the list was built from (for the restart state).

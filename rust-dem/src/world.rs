@@ -481,10 +481,25 @@ impl World {
     fn drift(&mut self, geo: &Geometry, h: f64) {
         let p = &mut self.particles;
         let vel = &p.vel;
-        p.pos.par_iter_mut().zip(vel.par_iter()).for_each(|(x, v)| {
-            *x += v * h;
-            geo.per.wrap(x);
-        });
+        let wrapped: Vec<usize> = p
+            .pos
+            .par_iter_mut()
+            .zip(vel.par_iter())
+            .enumerate()
+            .filter_map(|(i, (x, v))| {
+                *x += v * h;
+                let before = *x;
+                geo.per.wrap(x);
+                (*x != before).then_some(i)
+            })
+            .collect();
+        if !wrapped.is_empty() && !geo.walls.triangles.is_empty() {
+            let skin = self.settings.skin;
+            for i in wrapped {
+                let x = p.pos[i];
+                self.contacts.add_wall_candidates(i, &x, p.radius[i] + skin, &geo.walls);
+            }
+        }
     }
 
     /// Find the particles' cells and remove those that left through an
