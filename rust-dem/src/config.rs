@@ -214,8 +214,10 @@ pub enum InjectionVelocity {
 /// Injection of particles through a patch at a constant rate.
 #[derive(Debug, Clone)]
 pub struct InjectionProps {
-    /// Patch the particles enter through.
+    /// Patch the particles enter through (or empty when `region` is set).
     pub patch: String,
+    /// Box the particles are inserted into instead of a patch: (lower, upper) [m].
+    pub region: Option<(Vec3, Vec3)>,
     /// How many particles enter.
     pub rate: InjectionRate,
     /// Start and end of injection [s].
@@ -528,7 +530,30 @@ impl Settings {
 
         let injection = match top.sub_dict_opt("injection") {
             Some(d) => {
-                d.check_keys(&["patch", "rate", "solidsFraction", "startTime", "endTime", "velocity", "seed"])?;
+                d.check_keys(&["patch", "region", "rate", "solidsFraction", "startTime", "endTime", "velocity", "seed"])?;
+                let region = match d.tokens("region") {
+                    Ok([crate::dict::Token::List(c)]) => match c.as_slice() {
+                        [crate::dict::Token::List(a), crate::dict::Token::List(b)] if a.len() == 3 && b.len() == 3 => {
+                            let num = |t: &crate::dict::Token| if let crate::dict::Token::Number(x) = t { Some(*x) } else { None };
+                            let v = |l: &[crate::dict::Token]| -> Option<Vec3> { Some(Vec3::new(num(&l[0])?, num(&l[1])?, num(&l[2])?)) };
+                            match (v(a), v(b)) {
+                                (Some(lo), Some(hi)) if (0..3).all(|k| hi[k] > lo[k]) => Some((lo, hi)),
+                                _ => None,
+                            }
+                        }
+                        _ => None,
+                    }
+                    .map(Some)
+                    .ok_or_else(|| DemError::Input(format!("{}, dictionary 'injection': 'region' must be ((xmin ymin zmin) (xmax ymax zmax)) with max > min", d.source())))?,
+                    Ok(_) => return Err(DemError::Input(format!("{}, dictionary 'injection': 'region' must be ((xmin ymin zmin) (xmax ymax zmax))", d.source()))),
+                    Err(_) => None,
+                };
+                if region.is_some() == d.contains("patch") {
+                    return Err(DemError::Input(format!("{}, dictionary 'injection': give exactly one of 'patch' (inlet patch name) or 'region' (a box)", d.source())));
+                }
+                if region.is_some() && d.contains("solidsFraction") {
+                    return Err(DemError::Input(format!("{}, dictionary 'injection': 'solidsFraction' needs a 'patch' (the flow rate through it); use 'rate' with a region", d.source())));
+                }
                 let velocity = match d.tokens("velocity") {
                     Ok(_) if d.word("velocity").is_ok() => match d.selection("velocity", &["fluid", "meanFlow"])?.as_str() {
                         "meanFlow" => InjectionVelocity::MeanFlow,
@@ -538,7 +563,8 @@ impl Settings {
                     Err(_) => InjectionVelocity::Fluid,
                 };
                 Some(InjectionProps {
-                    patch: d.word("patch")?,
+                    patch: if region.is_some() { String::new() } else { d.word("patch")? },
+                    region,
                     rate: match (d.contains("rate"), d.contains("solidsFraction")) {
                         (true, false) => InjectionRate::Fixed(in_range(d, "rate", d.scalar("rate")?, 0.0, f64::MAX, "[0, inf)")?),
                         (false, true) => InjectionRate::SolidsFraction(in_range(d, "solidsFraction", d.scalar("solidsFraction")?, 0.0, 0.6, "[0, 0.6]")?),
@@ -716,6 +742,31 @@ mod tests {
             let e = parse(&GOOD.replace(from, to)).unwrap_err().to_string();
             assert!(e.contains(key), "{e}");
         }
+    }
+
+    #[test]
+    fn temperature_table_interpolates_linearly_and_holds_at_the_ends() {
+        let s = parse(&GOOD.replace(
+            "friction 0.1; }",
+            "friction 0.1; temperature { table ((0 -1.1) (100 -0.6)); cohesionEnergy (0.280 0.061); friction (0.574 -0.015); } }",
+        ))
+        .unwrap();
+        let t = s.contact.temperature.as_ref().unwrap();
+        assert_eq!(t.at(-5.0), -1.1);
+        assert!((t.at(50.0) - (-0.85)).abs() < 1e-12);
+        assert_eq!(t.at(200.0), -0.6);
+        assert_eq!(t.cohesion, Some((0.280, 0.061)));
+        assert_eq!(t.friction, Some((0.574, -0.015)));
+        let e = parse(&GOOD.replace("friction 0.1; }", "friction 0.1; temperature { table ((10 1) (0 2)); } }")).unwrap_err();
+        assert!(e.to_string().contains("increasing time"), "{e}");
+    }
+
+    #[test]
+    fn injection_needs_exactly_one_place_and_one_rate() {
+        let both = parse(&format!("{GOOD} injection {{ patch inlet; region ((0 0 0) (1 1 1)); rate 1; }}")).unwrap_err();
+        assert!(both.to_string().contains("exactly one of 'patch'"), "{both}");
+        let neither = parse(&format!("{GOOD} injection {{ patch inlet; }}")).unwrap_err();
+        assert!(neither.to_string().contains("'rate'") && neither.to_string().contains("'solidsFraction'"), "{neither}");
     }
 
     #[test]

@@ -35,6 +35,8 @@ pub struct Injector {
     centre: Vec3,
     inward: Vec3,
     axes: [(Vec3, f64); 2],
+    /// Half-depth along z of a region injector (0 for a patch).
+    depth: f64,
     /// Restartable state.
     pub state: InjectorState,
 }
@@ -42,6 +44,21 @@ pub struct Injector {
 impl Injector {
     /// Set up on the named patch of `mesh`.
     pub fn new(props: &InjectionProps, mesh: &FoamMesh, source: &str) -> Result<Injector> {
+        if let Some((lo, hi)) = props.region {
+            // A box: centre and three half-axes; no patch, no flow rate.
+            let centre = 0.5 * (lo + hi);
+            let half = 0.5 * (hi - lo);
+            return Ok(Injector {
+                props: props.clone(),
+                faces: Vec::new(),
+                area: 0.0,
+                centre,
+                inward: Vec3::zeros(),
+                axes: [(Vec3::x(), half.x), (Vec3::y(), half.y)],
+                depth: half.z,
+                state: InjectorState { owed: 0.0, rng: SplitMix64::new(props.seed), injected: 0, deferred: 0 },
+            });
+        }
         let Some(pi) = mesh.patch_index(&props.patch) else {
             let have: Vec<&str> = mesh.patches.iter().map(|p| p.name.as_str()).collect();
             return Err(DemError::Input(format!(
@@ -78,6 +95,7 @@ impl Injector {
             centre,
             inward,
             axes,
+            depth: 0.0,
             state: InjectorState { owed: 0.0, rng: SplitMix64::new(props.seed), injected: 0, deferred: 0 },
         })
     }
@@ -160,6 +178,10 @@ impl Injector {
             for (e, half) in &self.axes {
                 let h = (half - 1.05 * r).max(0.0);
                 x += e * self.state.rng.range(-h, h);
+            }
+            if self.depth > 0.0 {
+                let h = (self.depth - 1.05 * r).max(0.0);
+                x.z += self.state.rng.range(-h, h);
             }
             per.wrap(&mut x);
             let c = match mesh.search(&x) {

@@ -1,0 +1,78 @@
+//! Insertion: particles placed into a region or through a patch never
+//! overlap each other or a wall; what does not fit is deferred, not lost;
+//! a target solids fraction sets the rate from the flow through the patch.
+
+use rust_dem::{Vec3, World, config::Settings, mesh::FoamMesh};
+
+fn world(injection: &str) -> World {
+    let s = Settings::parse(
+        &format!(
+            "particles {{ diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
+             contact {{ restitution 0.8; friction 0.1; }}
+             periodic (z);
+             coupling {{ forces (); }}
+             injection {{ {injection} }}"
+        ),
+        "test/demProperties",
+    )
+    .unwrap();
+    let mut w = World::new(s, Vec3::zeros(), std::path::Path::new("/tmp")).unwrap();
+    let mesh = FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 4e-3, 1.2e-3), [4, 4, 1], ["patch", "patch", "wall", "wall", "empty", "empty"]);
+    w.set_mesh(mesh).unwrap();
+    w
+}
+
+fn min_gap(w: &World) -> f64 {
+    // Smallest surface gap between particles (periodic in z, L = 1.2 mm) and
+    // to the walls y = 0 and y = 4 mm; negative would be an overlap.
+    let p = &w.particles;
+    let mut gap = f64::MAX;
+    for i in 0..p.len() {
+        gap = gap.min(p.pos[i].y - p.radius[i]).min(4e-3 - p.pos[i].y - p.radius[i]);
+        for j in i + 1..p.len() {
+            let mut d = p.pos[i] - p.pos[j];
+            d.z -= 1.2e-3 * (d.z / 1.2e-3).round();
+            gap = gap.min(d.norm() - p.radius[i] - p.radius[j]);
+        }
+    }
+    gap
+}
+
+/// A rate far above what the box can take: every placed particle is clear
+/// of the others and of the walls (gap >= 0 exactly, no tolerance: placement
+/// tests the same inequality), and the shortfall is deferred, never dropped.
+#[test]
+fn region_injection_never_overlaps_and_defers_what_does_not_fit() {
+    let mut w = world("region ((0.5e-3 0.5e-3 0) (3.5e-3 3.5e-3 1.2e-3)); rate 1e7; velocity (0 0 0);");
+    w.evolve(1e-4).unwrap(); // 1000 particles due: far more than fit
+    let placed = w.particles.len();
+    assert!(placed > 20, "{placed} placed");
+    assert!(placed < 1000);
+    assert!(min_gap(&w) >= 0.0, "overlap: gap {}", min_gap(&w));
+    let inj = w.injector.as_ref().unwrap();
+    assert_eq!(inj.state.injected as usize, placed);
+    assert!(inj.state.deferred > 0);
+    // What was due and not placed is still owed (to round-off of the rate sum).
+    assert!((inj.backlog() - (1000.0 - placed as f64)).abs() < 1e-6, "backlog {}", inj.backlog());
+}
+
+/// solidsFraction phi: rate = phi / (1 - phi) Q / V_p with Q = U A through
+/// the inlet (U = 0.1 m/s, A = 4 mm x 1.2 mm, so Q = 4.8e-7 m3/s): placed
+/// plus owed particles equal rate x dt to round-off (1e-6 relative), as the
+/// fluid velocity is uniform and the flow rate exact.
+#[test]
+fn solids_fraction_sets_the_rate_from_the_flow_through_the_patch() {
+    let mut w = world("patch xmin; solidsFraction 0.05; velocity meanFlow;");
+    let n = w.mesh().unwrap().n_cells();
+    let u: Vec<f64> = (0..n).flat_map(|_| [0.1, 0.0, 0.0]).collect();
+    let zeros = vec![0.0; 3 * n];
+    w.set_fluid(&u, &zeros, None, 747.0, 1.6734e-6).unwrap();
+    let vp = std::f64::consts::PI / 6.0 * 4e-4f64.powi(3);
+    let rate = 0.05 / 0.95 * 0.1 * 4e-3 * 1.2e-3 / vp;
+    let dt = 2e-3;
+    w.evolve(dt).unwrap();
+    let inj = w.injector.as_ref().unwrap();
+    let due = rate * dt;
+    assert!(((inj.state.injected as f64 + inj.backlog()) - due).abs() < 1e-6 * due, "{} + {} vs {due}", inj.state.injected, inj.backlog());
+    assert!(inj.state.injected > 0);
+}
