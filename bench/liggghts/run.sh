@@ -22,7 +22,7 @@ logcopy=""
 verbose=0
 keep=0
 
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "run.sh: $*" >&2; exit 1; }
 
 while [ $# -gt 0 ]; do
@@ -123,7 +123,7 @@ read -r tot0 idle0 < <(cpustat)
 load0="$(cut -d' ' -f1-3 /proc/loadavg)"
 TIMEFORMAT='%R %U %S'
 if ! { time run_liggghts in.bench "$work/bench.out" -var steps "$steps"; } 2> "$work/time.txt"; then
-    cat "$work/time.txt" >&2
+    head -n -1 "$work/time.txt" >&2   # drop the time line
     exit 1
 fi
 read -r tot1 idle1 < <(cpustat)

@@ -153,6 +153,18 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
         particle_steps / wall.max(1e-9) / 1e6,
         world.contacts.builds
     );
+    let t = world.timers;
+    let total = (t.neighbour_list + t.forces + t.integrate + t.locate + t.coupling + t.insertion).max(1e-12);
+    println!(
+        "rust-dem run: stages: neighbour list {:.1} %, forces {:.1} %, integrate {:.1} %, locate {:.1} %, coupling {:.1} %, insertion {:.1} % of {:.3} s",
+        100.0 * t.neighbour_list / total,
+        100.0 * t.forces / total,
+        100.0 * t.integrate / total,
+        100.0 * t.locate / total,
+        100.0 * t.coupling / total,
+        100.0 * t.insertion / total,
+        total
+    );
     Ok(())
 }
 

@@ -39,6 +39,35 @@ pub struct Stats {
     pub volume: VolumeBalance,
 }
 
+/// Smallest number of particles per parallel task in the cheap per-particle
+/// loops (so that task overhead stays negligible).
+const PAR_MIN: usize = 4096;
+
+/// Wall time spent in each stage of the step [s], summed over the run.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StageTimers {
+    /// Neighbour-list builds (sorting, cell list, history transfer).
+    pub neighbour_list: f64,
+    /// Contact, fluid and body forces.
+    pub forces: f64,
+    /// Velocity and position updates.
+    pub integrate: f64,
+    /// Finding cells, removal at outlets.
+    pub locate: f64,
+    /// Void fraction and momentum exchange sums.
+    pub coupling: f64,
+    /// Insertion.
+    pub insertion: f64,
+}
+
+/// Adds the time since `start` to `slot` and returns now.
+#[inline]
+fn lap(slot: &mut f64, start: std::time::Instant) -> std::time::Instant {
+    let now = std::time::Instant::now();
+    *slot += (now - start).as_secs_f64();
+    now
+}
+
 /// Everything one DEM simulation owns.
 pub struct World {
     /// Settings (from constant/demProperties).
@@ -53,6 +82,8 @@ pub struct World {
     pub stats: Stats,
     /// Neighbour list with the contact histories.
     pub contacts: NeighbourList,
+    /// Time per stage.
+    pub timers: StageTimers,
     /// Next particle id.
     pub next_id: u64,
     /// Injector, if injection is on.
@@ -129,6 +160,7 @@ impl World {
             time: 0.0,
             stats: Stats::default(),
             contacts: NeighbourList::default(),
+            timers: StageTimers::default(),
             next_id: 0,
             injector: None,
             dem_dt,
@@ -396,7 +428,9 @@ impl World {
             if inj.due(self.time, dt, rate) {
                 self.contacts.invalidate(&self.particles);
             }
+            let t0 = std::time::Instant::now();
             let placed = inj.inject(self.time, dt, &mut self.particles, &geo.mesh, &geo.walls, &geo.per, (r, m), &u, rate, &mut self.next_id);
+            lap(&mut self.timers.insertion, t0);
             self.stats.injected += placed as u64;
             if placed > 0 {
                 // New particles get their forces before the first half kick.
@@ -405,24 +439,42 @@ impl World {
         }
 
         let exchange = self.settings.coupling.forces.drag || self.settings.coupling.forces.lift;
-        for _ in 0..n_sub {
-            self.kick(0.5 * h);
-            self.drift(geo, h);
-            self.compute_forces(geo, h);
-            self.kick(0.5 * h);
+        // Velocity Verlet with the two half kicks between sub-steps fused
+        // into one pass with the drift: memory is read once per sub-step.
+        for s in 0..n_sub {
+            let t0 = std::time::Instant::now();
+            self.kick_drift(geo, if s == 0 { 0.5 * h } else { h }, h)?;
+            lap(&mut self.timers.integrate, t0);
             if exchange {
+                // With fluid forces, cells follow the particles every sub-step
+                // (the drag and its reaction belong to the cell a particle is in).
+                let t0 = std::time::Instant::now();
+                self.update_cells(geo);
+                lap(&mut self.timers.locate, t0);
+            }
+            self.compute_forces(geo, h);
+            if exchange {
+                // The velocities the drag of this sub-step was computed with.
+                let t0 = std::time::Instant::now();
                 self.accumulate_exchange();
+                lap(&mut self.timers.coupling, t0);
             }
             self.time += h;
-            self.check_finite()?;
         }
-        // Cells are found once per CFD step: the fluid fields are held over
-        // its sub-steps, and particles move a fraction of a cell in it.
+        let t0 = std::time::Instant::now();
+        self.kick(0.5 * h);
+        self.check_finite()?;
+        lap(&mut self.timers.integrate, t0);
+        // Without fluid forces cells are needed only once per CFD step (for
+        // the void fraction and removal at outlets).
+        let t0 = std::time::Instant::now();
         self.locate(geo);
+        let t0 = lap(&mut self.timers.locate, t0);
 
         // Void fraction from the end-of-step positions.
         if self.void_fraction_on {
             self.map_volume(geo);
+            lap(&mut self.timers.coupling, t0);
         }
         if self.stats.max_overlap_ratio > self.settings.contact.overlap_warning && !self.overlap_warned {
             eprintln!(
@@ -471,35 +523,62 @@ impl World {
     fn kick(&mut self, h: f64) {
         let p = &mut self.particles;
         let (force, torque, mass, radius) = (&p.force, &p.torque, &p.mass, &p.radius);
-        p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).enumerate().for_each(|(i, (v, w))| {
-            *v += force[i] * (h / mass[i]);
-            *w += torque[i] * (h / (0.4 * mass[i] * radius[i] * radius[i]));
+        p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).enumerate().with_min_len(PAR_MIN).for_each(|(i, (v, w))| {
+            let hm = h / mass[i];
+            *v += force[i] * hm;
+            *w += torque[i] * (hm / (0.4 * radius[i] * radius[i]));
         });
     }
 
-    /// Move and wrap across periodic planes.
-    fn drift(&mut self, geo: &Geometry, h: f64) {
+    /// One pass: kick v += k F/m, omega += k T/I, then drift x += h v and wrap
+    /// across periodic planes; a wrapped particle gets the wall candidates of
+    /// its new side; a non-finite state is an error naming the particle.
+    fn kick_drift(&mut self, geo: &Geometry, k: f64, h: f64) -> Result<()> {
         let p = &mut self.particles;
-        let vel = &p.vel;
-        let wrapped: Vec<usize> = p
+        let (force, torque, mass, radius) = (&p.force, &p.torque, &p.mass, &p.radius);
+        // (index, wrapped, finite) of the particles that need attention.
+        let flagged: Vec<(usize, bool, bool)> = p
             .pos
             .par_iter_mut()
-            .zip(vel.par_iter())
+            .zip(p.vel.par_iter_mut())
+            .zip(p.omega.par_iter_mut())
             .enumerate()
-            .filter_map(|(i, (x, v))| {
-                *x += v * h;
+            .with_min_len(PAR_MIN)
+            .filter_map(|(i, ((x, v), w))| {
+                let km = k / mass[i];
+                *v += force[i] * km;
+                *w += torque[i] * (km / (0.4 * radius[i] * radius[i]));
+                *x += *v * h;
                 let before = *x;
                 geo.per.wrap(x);
-                (*x != before).then_some(i)
+                let wrapped = *x != before;
+                let finite = x.iter().chain(v.iter()).chain(w.iter()).all(|c| c.is_finite());
+                (wrapped || !finite).then_some((i, wrapped, finite))
             })
             .collect();
-        if !wrapped.is_empty() && !geo.walls.triangles.is_empty() {
+        if let Some(&(i, _, _)) = flagged.iter().find(|f| !f.2) {
+            return Err(self.non_finite(i));
+        }
+        if !flagged.is_empty() && !geo.walls.triangles.is_empty() {
             let skin = self.settings.skin;
-            for i in wrapped {
+            for &(i, _, _) in &flagged {
                 let x = p.pos[i];
                 self.contacts.add_wall_candidates(i, &x, p.radius[i] + skin, &geo.walls);
             }
         }
+        Ok(())
+    }
+
+    /// Follow the particles into their new cells; one outside the mesh keeps
+    /// its last cell until [`Self::locate`] removes it at the end of the step
+    /// (removal changes the indices, which would force a list rebuild).
+    fn update_cells(&mut self, geo: &Geometry) {
+        let p = &mut self.particles;
+        p.pos.par_iter().zip(p.cell.par_iter_mut()).with_min_len(PAR_MIN).for_each(|(x, c)| {
+            if let Location::Cell(nc) = geo.mesh.walk(*c, x) {
+                *c = nc;
+            }
+        });
     }
 
     /// Find the particles' cells and remove those that left through an
@@ -546,9 +625,11 @@ impl World {
     /// neighbour list is rebuilt first when particles moved far enough.
     fn compute_forces(&mut self, geo: &Geometry, h: f64) {
         let skin = self.settings.skin;
+        let t0 = std::time::Instant::now();
         if self.contacts.needs_rebuild(&self.particles.pos, skin, &geo.per) {
             self.contacts.rebuild(&mut self.particles, &geo.walls, skin, &geo.per);
         }
+        let t0 = lap(&mut self.timers.neighbour_list, t0);
         let inp = ForceInputs {
             pp: &self.laws.0,
             pw: &self.laws.1,
@@ -562,6 +643,7 @@ impl World {
         };
         let (p, list, scratch) = (&mut self.particles, &mut self.contacts, &mut self.scratch);
         let st = forces::evaluate(p, list, scratch, &inp);
+        lap(&mut self.timers.forces, t0);
         self.stats.contacts = st.contacts;
         self.stats.max_overlap_ratio = self.stats.max_overlap_ratio.max(st.max_overlap_ratio);
     }
@@ -582,15 +664,20 @@ impl World {
     fn check_finite(&self) -> Result<()> {
         let p = &self.particles;
         let finite = |i: usize| p.pos[i].iter().chain(p.vel[i].iter()).chain(p.omega[i].iter()).all(|v| v.is_finite());
-        let bad = (0..p.len()).into_par_iter().find_first(|&i| !finite(i));
+        let bad = (0..p.len()).into_par_iter().with_min_len(PAR_MIN).find_first(|&i| !finite(i));
         match bad {
-            Some(i) => Err(DemError::Physics(format!(
-                "particle {} has a non-finite position, velocity or spin at t = {} s (cell {}); \
-                 the DEM step ({:e} s) may be too large for these contacts",
-                p.id[i], self.time, p.cell[i], self.dem_dt
-            ))),
+            Some(i) => Err(self.non_finite(i)),
             None => Ok(()),
         }
+    }
+
+    fn non_finite(&self, i: usize) -> DemError {
+        let p = &self.particles;
+        DemError::Physics(format!(
+            "particle {} has a non-finite position, velocity or spin at t = {} s (cell {}); \
+             the DEM step ({:e} s) may be too large for these contacts",
+            p.id[i], self.time, p.cell[i], self.dem_dt
+        ))
     }
 
     /// Write the coupling fields of the last step (averaged over its sub-steps).
