@@ -7,6 +7,7 @@ use crate::Vec3;
 use crate::contact::History;
 use crate::particles::Particles;
 use crate::walls::Walls;
+use rayon::prelude::*;
 use std::collections::HashMap;
 
 /// Periodic box: which axes are periodic and their lengths.
@@ -61,7 +62,6 @@ pub struct CellList {
     bin_start: Vec<u32>,
     items: Vec<u32>,
     bin_of: Vec<u32>,
-    stencil: Vec<u32>,
 }
 
 impl CellList {
@@ -134,16 +134,23 @@ impl CellList {
         }
 
         let c2 = cutoff * cutoff;
-        for bz in 0..nb[2] {
-            for by in 0..nb[1] {
+        let (bin_start, items) = (&self.bin_start, &self.items);
+        // One task per z-y row of bins, rows in order: the pairs come out in
+        // the same order whatever the number of threads.
+        let rows: Vec<Vec<(u32, u32)>> = (0..nb[2] * nb[1])
+            .into_par_iter()
+            .map(|row| {
+                let (bz, by) = (row / nb[1], row % nb[1]);
+                let mut out = Vec::new();
+                let mut stencil: Vec<u32> = Vec::with_capacity(27);
                 for bx in 0..nb[0] {
                     let b = flat([bx, by, bz]);
-                    let (s0, s1) = (self.bin_start[b] as usize, self.bin_start[b + 1] as usize);
+                    let (s0, s1) = (bin_start[b] as usize, bin_start[b + 1] as usize);
                     if s0 == s1 {
                         continue;
                     }
                     // The distinct neighbouring bins (periodic wrap, no repeats).
-                    self.stencil.clear();
+                    stencil.clear();
                     for dz in -1i64..=1 {
                         for dy in -1i64..=1 {
                             for dx in -1i64..=1 {
@@ -162,25 +169,30 @@ impl CellList {
                                     }
                                 }
                                 let f = flat(q) as u32;
-                                if ok && !self.stencil.contains(&f) {
-                                    self.stencil.push(f);
+                                if ok && !stencil.contains(&f) {
+                                    stencil.push(f);
                                 }
                             }
                         }
                     }
-                    for &i in &self.items[s0..s1] {
+                    for &i in &items[s0..s1] {
                         let p = &pos[i as usize];
-                        for &nbin in &self.stencil {
-                            let (t0, t1) = (self.bin_start[nbin as usize] as usize, self.bin_start[nbin as usize + 1] as usize);
-                            for &j in &self.items[t0..t1] {
+                        for &nbin in &stencil {
+                            let (t0, t1) = (bin_start[nbin as usize] as usize, bin_start[nbin as usize + 1] as usize);
+                            for &j in &items[t0..t1] {
                                 if j > i && per.separation(p, &pos[j as usize]).norm_squared() < c2 {
-                                    pairs.push((i, j));
+                                    out.push((i, j));
                                 }
                             }
                         }
                     }
                 }
-            }
+                out
+            })
+            .collect();
+        pairs.reserve(rows.iter().map(Vec::len).sum());
+        for r in rows {
+            pairs.extend(r);
         }
     }
 }
@@ -250,7 +262,7 @@ impl NeighbourList {
             return true;
         }
         let lim2 = 0.25 * skin * skin;
-        pos.iter().zip(&self.x_build).any(|(x, x0)| per.separation(x, x0).norm_squared() > lim2)
+        pos.par_iter().zip(self.x_build.par_iter()).with_min_len(4096).any(|(x, x0)| per.separation(x, x0).norm_squared() > lim2)
     }
 
     /// Histories of the contacts active now, by key.
@@ -261,12 +273,19 @@ impl NeighbourList {
             // build): the lists were invalidated and their ids taken already.
             return map;
         }
-        for (k, h) in self.hist.iter().enumerate() {
-            if h.damping >= 0.0 {
-                let (a, b) = (p.id[self.pi[k] as usize], p.id[self.pj[k] as usize]);
-                map.insert(if a < b { (a, b) } else { (b, a) }, if a < b { *h } else { h.mirrored() });
-            }
-        }
+        let (pi, pj, id) = (&self.pi, &self.pj, &p.id);
+        let pairs: Vec<(ContactKey, History)> = self
+            .hist
+            .par_iter()
+            .enumerate()
+            .filter(|(_, h)| h.damping >= 0.0)
+            .map(|(k, h)| {
+                let (a, b) = (id[pi[k] as usize], id[pj[k] as usize]);
+                (if a < b { (a, b) } else { (b, a) }, if a < b { *h } else { h.mirrored() })
+            })
+            .collect();
+        map.reserve(pairs.len());
+        map.extend(pairs);
         for (i, slots) in self.walls.iter().enumerate() {
             for s in slots {
                 if s.hist.damping >= 0.0 {
@@ -325,7 +344,7 @@ impl NeighbourList {
         self.cells.pairs(&build_pos, cutoff, per, &mut self.scratch);
         // Group by the smaller index (CSR), then by the larger: a fixed order
         // of the force sums whatever the binning.
-        self.scratch.sort_unstable();
+        self.scratch.par_sort_unstable();
         // Keep only pairs within their own contact distance plus the skin.
         let (pos, rad) = (&build_pos, &p.radius);
         self.scratch.retain(|&(i, j)| {
@@ -344,10 +363,17 @@ impl NeighbourList {
             self.pj.push(j);
             self.start[i as usize + 1] += 1;
             count_j[j as usize + 1] += 1;
-            let (a, b) = (p.id[i as usize], p.id[j as usize]);
-            let h = if a < b { known.get(&(a, b)).copied() } else { known.get(&(b, a)).map(|h| h.mirrored()) };
-            self.hist.push(h.unwrap_or_default());
         }
+        let id = &p.id;
+        self.hist = self
+            .scratch
+            .par_iter()
+            .map(|&(i, j)| {
+                let (a, b) = (id[i as usize], id[j as usize]);
+                let h = if a < b { known.get(&(a, b)).copied() } else { known.get(&(b, a)).map(|h| h.mirrored()) };
+                h.unwrap_or_default()
+            })
+            .collect();
         for i in 0..n {
             self.start[i + 1] += self.start[i];
             count_j[i + 1] += count_j[i];
@@ -361,18 +387,22 @@ impl NeighbourList {
             *slot += 1;
         }
 
-        self.walls.clear();
-        self.walls.resize_with(n, Vec::new);
-        for i in 0..n {
-            let x = build_pos[i];
-            let reach = p.radius[i] + skin;
-            for &t in walls.candidates(&x) {
-                if (x - walls.triangles[t].closest_point(&x)).norm_squared() < reach * reach {
-                    let hist = known.get(&(p.id[i], WALL | t as u64)).copied().unwrap_or_default();
-                    self.walls[i].push(WallSlot { tri: t as u32, hist, closest: Vec3::zeros(), overlap: 0.0, interior: false });
+        let (bp, rad) = (&build_pos, &p.radius);
+        self.walls = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let x = bp[i];
+                let reach = rad[i] + skin;
+                let mut slots = Vec::new();
+                for &t in walls.candidates(&x) {
+                    if (x - walls.triangles[t].closest_point(&x)).norm_squared() < reach * reach {
+                        let hist = known.get(&(id[i], WALL | t as u64)).copied().unwrap_or_default();
+                        slots.push(WallSlot { tri: t as u32, hist, closest: Vec3::zeros(), overlap: 0.0, interior: false });
+                    }
                 }
-            }
-        }
+                slots
+            })
+            .collect();
         self.x_build = build_pos;
         self.valid = true;
         self.builds += 1;
@@ -401,8 +431,8 @@ pub fn spatial_order(pos: &[Vec3], h: f64) -> Vec<u32> {
         let b = |a: usize| (((p[a] - lo[a]) / h) as u64).min(n[a] - 1);
         (b(axes[0]) * n[axes[1]] + b(axes[1])) * n[axes[2]] + b(axes[2])
     };
-    let mut keyed: Vec<(u64, u32)> = pos.iter().enumerate().map(|(i, p)| (key(p), i as u32)).collect();
-    keyed.sort_unstable();
+    let mut keyed: Vec<(u64, u32)> = pos.par_iter().enumerate().map(|(i, p)| (key(p), i as u32)).collect();
+    keyed.par_sort_unstable();
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 
