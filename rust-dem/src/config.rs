@@ -249,6 +249,8 @@ pub struct FluidForces {
     pub pressure_gradient: bool,
     /// Saffman-Mei lift (Sommerfeld); needs curl(U) from the solver.
     pub lift: bool,
+    /// Di Felice's void-fraction correction of the drag, alpha^(-chi).
+    pub di_felice: bool,
 }
 
 /// Coupling settings read by the DEM (the solver reads its own keys of the same dictionary).
@@ -588,10 +590,15 @@ impl Settings {
             Some(d) => {
                 // Keys read by the solver (demPimpleFoam) are accepted here too.
                 d.check_keys(&[
-                    "voidFractionModel", "alphaMin", "forces", "outletPatches", "ddtVoidfraction",
+                    "voidFractionModel", "alphaMin", "forces", "dragCorrection", "outletPatches", "ddtVoidfraction",
                     "laminarSwitch", "library",
                 ])?;
-                let mut forces = FluidForces { drag: false, pressure_gradient: false, lift: false };
+                let mut forces = FluidForces {
+                    drag: false,
+                    pressure_gradient: false,
+                    lift: false,
+                    di_felice: d.selection_or("dragCorrection", &["none", "diFelice"], "none")? == "diFelice",
+                };
                 let allowed = ["drag", "pressureGradient", "lift"];
                 let names = if d.contains("forces") {
                     d.words("forces")?
@@ -626,7 +633,7 @@ impl Settings {
             None => CouplingProps {
                 void_fraction: VoidFractionModel::Divided,
                 alpha_min: 0.3,
-                forces: FluidForces { drag: true, pressure_gradient: true, lift: false },
+                forces: FluidForces { drag: true, pressure_gradient: true, lift: false, di_felice: false },
                 outlet_patches: vec![],
             },
         };

@@ -109,13 +109,54 @@ pub fn solid_volume(
 }
 
 /// Void fraction alpha = 1 - V_s / V_cell, bounded below by `alpha_min`.
-/// Returns what was clipped so that it is reported, never dropped silently.
-pub fn void_fraction(mesh: &FoamMesh, solid: &[f64], alpha_min: f64, alpha: &mut [f64]) -> VolumeBalance {
-    let mut bal = VolumeBalance::default();
-    for c in 0..mesh.n_cells() {
+///
+/// Volume that does not fit under the bound is not dropped (as CFDEM does)
+/// but passed to the face neighbours with room, in proportion to their room,
+/// for up to `MAX_SWEEPS` sweeps; what is still left after that (a packed
+/// region with no room around it) is reported as clipped. `solid` is changed
+/// to the redistributed volumes.
+pub fn void_fraction(mesh: &FoamMesh, solid: &mut [f64], alpha_min: f64, alpha: &mut [f64]) -> VolumeBalance {
+    const MAX_SWEEPS: usize = 20;
+    let n = mesh.n_cells();
+    let cap = |c: usize| (1.0 - alpha_min) * mesh.cell_volumes[c];
+    let particles: f64 = solid.iter().sum();
+    for _ in 0..MAX_SWEEPS {
+        let mut moved = false;
+        for c in 0..n {
+            let excess = solid[c] - cap(c);
+            if excess <= 0.0 {
+                continue;
+            }
+            // Room in the face neighbours.
+            let mut room = 0.0;
+            for &f in mesh.cell_faces(c) {
+                if f < mesh.n_internal_faces() {
+                    let o = if mesh.owner[f] == c { mesh.neighbour[f] } else { mesh.owner[f] };
+                    room += (cap(o) - solid[o]).max(0.0);
+                }
+            }
+            if room <= 0.0 {
+                continue;
+            }
+            let give = excess.min(room);
+            for &f in mesh.cell_faces(c) {
+                if f < mesh.n_internal_faces() {
+                    let o = if mesh.owner[f] == c { mesh.neighbour[f] } else { mesh.owner[f] };
+                    let r = (cap(o) - solid[o]).max(0.0);
+                    solid[o] += give * (r / room);
+                }
+            }
+            solid[c] -= give;
+            moved = true;
+        }
+        if !moved {
+            break;
+        }
+    }
+    let mut bal = VolumeBalance { particles, ..Default::default() };
+    for c in 0..n {
         let vc = mesh.cell_volumes[c];
         let a = 1.0 - solid[c] / vc;
-        bal.particles += solid[c];
         if a < alpha_min {
             alpha[c] = alpha_min;
             bal.clipped += (alpha_min - a) * vc;
@@ -130,6 +171,23 @@ pub fn void_fraction(mesh: &FoamMesh, solid: &[f64], alpha_min: f64, alpha: &mut
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn volume_above_the_bound_moves_to_neighbours_and_is_conserved() {
+        // 3 x 1 x 1 cells of 1 m^3; 0.9 m^3 of solid in the middle one, bound
+        // alpha >= 0.5: 0.4 m^3 must go to the two neighbours, 0.2 each.
+        let mesh = FoamMesh::block(Vec3::zeros(), Vec3::new(3.0, 1.0, 1.0), [3, 1, 1], ["wall"; 6]);
+        let mut solid = vec![0.0, 0.9, 0.0];
+        let mut alpha = vec![0.0; 3];
+        let bal = void_fraction(&mesh, &mut solid, 0.5, &mut alpha);
+        assert_eq!(bal.clipped, 0.0);
+        assert!((bal.field - 0.9).abs() < 1e-15);
+        assert!((alpha[1] - 0.5).abs() < 1e-15 && (alpha[0] - 0.8).abs() < 1e-15 && (alpha[2] - 0.8).abs() < 1e-15, "{alpha:?}");
+        // No room anywhere: the rest is reported, not dropped.
+        let mut solid = vec![0.6, 0.9, 0.6];
+        let bal = void_fraction(&mesh, &mut solid, 0.5, &mut alpha);
+        assert!((bal.clipped - 0.6).abs() < 1e-12 && (bal.field + bal.clipped - 2.1).abs() < 1e-12, "{bal:?}");
+    }
 
     #[test]
     fn satellites_have_zero_mean_and_the_sphere_inertia_roughly() {
@@ -155,7 +213,7 @@ mod tests {
         let mut solid = Vec::new();
         solid_volume(&mesh, &p, VoidFractionModel::Divided, &per, &satellite_points(), &mut solid);
         let mut alpha = vec![0.0; mesh.n_cells()];
-        let bal = void_fraction(&mesh, &solid, 0.01, &mut alpha);
+        let bal = void_fraction(&mesh, &mut solid, 0.01, &mut alpha);
         let v = p.total_volume();
         assert!((bal.field - v).abs() < 1e-12 * v, "{bal:?} vs {v}");
         assert_eq!(bal.clipped, 0.0);

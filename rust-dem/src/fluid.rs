@@ -14,6 +14,8 @@ pub struct FluidAtParticle {
     pub grad_p: Vec3,
     /// Vorticity curl(u) [1/s] (zero when lift is off).
     pub curl_u: Vec3,
+    /// Void fraction of the cell [-] (for the Di Felice correction).
+    pub alpha: f64,
 }
 
 /// Uniform fluid properties.
@@ -74,12 +76,24 @@ pub fn saffman_mei_lift(u: &Vec3, v: &Vec3, w: &Vec3, r: f64, fp: &FluidProps) -
     slip.cross(w) * (c_l * fp.rho * PI * r.powi(3))
 }
 
+/// Di Felice (1994) correction of the single-particle drag for the
+/// neighbours: alpha^(-chi), chi = 3.7 - 0.65 exp(-(1.5 - log10 Re_p)^2 / 2).
+pub fn di_felice_factor(alpha: f64, re_p: f64) -> f64 {
+    let l = 1.5 - re_p.max(1e-12).log10();
+    let chi = 3.7 - 0.65 * (-0.5 * l * l).exp();
+    alpha.clamp(1e-3, 1.0).powf(-chi)
+}
+
 /// All switched-on fluid forces on a particle of radius `r` and velocity `v`.
 #[inline]
 pub fn fluid_force(on: &FluidForces, f: &FluidAtParticle, v: &Vec3, r: f64, fp: &FluidProps) -> FluidForce {
     let mut out = FluidForce::default();
     if on.drag {
-        out.beta = schiller_naumann_beta((f.u - v).norm(), 2.0 * r, fp);
+        let slip = (f.u - v).norm();
+        out.beta = schiller_naumann_beta(slip, 2.0 * r, fp);
+        if on.di_felice {
+            out.beta *= di_felice_factor(f.alpha, fp.rho * slip * 2.0 * r / fp.mu);
+        }
     }
     if on.pressure_gradient {
         // -V grad(p_abs) with p_abs = rho (p + g.x): pressure force plus buoyancy.
@@ -120,11 +134,19 @@ mod tests {
     #[test]
     fn buoyancy_is_the_weight_of_displaced_fluid() {
         let fp = FluidProps { rho: 747.0, mu: 1.25e-3, g: Vec3::new(0.0, -9.81, 0.0) };
-        let on = FluidForces { drag: false, pressure_gradient: true, lift: false };
-        let at = FluidAtParticle { u: Vec3::zeros(), grad_p: Vec3::zeros(), curl_u: Vec3::zeros() };
+        let on = FluidForces { drag: false, pressure_gradient: true, lift: false, di_felice: false };
+        let at = FluidAtParticle { u: Vec3::zeros(), grad_p: Vec3::zeros(), curl_u: Vec3::zeros(), alpha: 1.0 };
         let f = fluid_force(&on, &at, &Vec3::zeros(), 2e-4, &fp);
         let want = 747.0 * 4.0 / 3.0 * PI * 8e-12 * 9.81;
         assert!((f.pressure.y - want).abs() < 1e-12 * want.max(1.0));
+    }
+
+    #[test]
+    fn di_felice_is_one_in_a_dilute_cell_and_grows_with_packing() {
+        assert_eq!(di_felice_factor(1.0, 10.0), 1.0);
+        // Re_p = 10^1.5: chi = 3.7 - 0.65 = 3.05 exactly.
+        let f = di_felice_factor(0.5, 10f64.powf(1.5));
+        assert!((f - 0.5f64.powf(-3.05)).abs() < 1e-12, "{f}");
     }
 
     #[test]

@@ -231,7 +231,7 @@ impl World {
             None => None,
         };
         let n = mesh.n_cells();
-        self.fluid = vec![FluidAtParticle { u: Vec3::zeros(), grad_p: Vec3::zeros(), curl_u: Vec3::zeros() }; n];
+        self.fluid = vec![FluidAtParticle { u: Vec3::zeros(), grad_p: Vec3::zeros(), curl_u: Vec3::zeros(), alpha: 1.0 }; n];
         self.alpha = vec![1.0; n];
         self.sums.reset(n);
         self.geometry = Some(Geometry { mesh, walls, per, outflow });
@@ -385,6 +385,7 @@ impl World {
             if let Some(w) = curl_u {
                 f.curl_u = Vec3::new(w[3 * c], w[3 * c + 1], w[3 * c + 2]);
             }
+            f.alpha = self.alpha[c];
         }
         self.fluid_props = FluidProps { rho, mu: rho * nu, g: self.gravity };
         self.laws.0.viscosity = rho * nu;
@@ -491,7 +492,7 @@ impl World {
 
     fn map_volume(&mut self, geo: &Geometry) {
         coupling::solid_volume(&geo.mesh, &self.particles, self.settings.coupling.void_fraction, &geo.per, &self.satellites, &mut self.solid);
-        self.stats.volume = coupling::void_fraction(&geo.mesh, &self.solid, self.settings.coupling.alpha_min, &mut self.alpha);
+        self.stats.volume = coupling::void_fraction(&geo.mesh, &mut self.solid, self.settings.coupling.alpha_min, &mut self.alpha);
     }
 
     /// Recompute the void fraction from the particle positions (after a

@@ -1,0 +1,97 @@
+//! Coupling fields: what the particles receive the fluid loses (Newton's
+//! third law in total), and the particle volume is found in the void
+//! fraction at every step.
+
+use rust_dem::{Vec3, World, config::Settings, mesh::FoamMesh, world::Exchange};
+
+fn world(extra: &str) -> World {
+    let s = Settings::parse(
+        &format!(
+            "particles {{ diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
+             contact {{ restitution 0.8; friction 0.1; cohesionModel constant; cohesionEnergy 0.1; }}
+             periodic (z);
+             coupling {{ forces (drag pressureGradient lift); alphaMin 0.3; }}
+             {extra}"
+        ),
+        "test/demProperties",
+    )
+    .unwrap();
+    World::new(s, Vec3::new(0.0, -9.81, 0.0), std::path::Path::new("/tmp")).unwrap()
+}
+
+fn exchange(w: &World) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    let n = w.mesh().unwrap().n_cells();
+    let (mut a, mut k, mut us, mut fe) = (vec![0.0; n], vec![0.0; n], vec![0.0; 3 * n], vec![0.0; 3 * n]);
+    w.exchange(Exchange { voidfraction: &mut a, ksl: &mut k, us: &mut us, f_explicit: &mut fe }).unwrap();
+    (a, k, us, fe)
+}
+
+/// Sum over cells of Ksl V (U - Us) is the drag the particles felt, averaged
+/// over the sub-steps; sum of fExplicit V is the lift they felt. Both are sums
+/// of the same terms in another order: 1e-12 relative.
+#[test]
+fn what_the_particles_receive_the_fluid_loses() {
+    let mut w = world("");
+    let mesh = FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 4e-3, 1.2e-3), [4, 4, 1], ["wall", "wall", "wall", "wall", "empty", "empty"]);
+    w.set_mesh(mesh).unwrap();
+    let mut k = 0;
+    for i in 0..6 {
+        for j in 0..6 {
+            w.add_particle(Vec3::new(4e-4 + 5.5e-4 * i as f64, 4e-4 + 5.5e-4 * j as f64, 3e-4 + 2e-4 * ((i + j) % 3) as f64), Vec3::new(0.01 * (k % 3) as f64, 0.0, 0.0))
+                .unwrap();
+            k += 1;
+        }
+    }
+    let n = w.mesh().unwrap().n_cells();
+    let centres = w.mesh().unwrap().cell_centres.clone();
+    // A sheared flow u = (100 y, 0, 0): drag and lift both act.
+    let u: Vec<f64> = (0..n).flat_map(|c| [100.0 * centres[c].y, 0.0, 0.0]).collect();
+    let curl: Vec<f64> = (0..n).flat_map(|_| [0.0, 0.0, -100.0]).collect();
+    let zeros = vec![0.0; 3 * n];
+    w.set_fluid(&u, &zeros, Some(&curl), 747.0, 1.6734e-6).unwrap();
+    w.evolve(5e-4).unwrap();
+    let (_, ksl, us, fe) = exchange(&w);
+    let vol = &w.mesh().unwrap().cell_volumes;
+    let mut fluid_loses = Vec3::zeros();
+    let mut lift = Vec3::zeros();
+    for c in 0..n {
+        for d in 0..3 {
+            fluid_loses[d] += ksl[c] * vol[c] * (u[3 * c + d] - us[3 * c + d]);
+            lift[d] += fe[3 * c + d] * vol[c];
+        }
+    }
+    let drag = w.drag_on_particles();
+    assert!(drag.norm() > 0.0 && lift.norm() > 0.0);
+    assert!((fluid_loses - drag).norm() < 1e-12 * drag.norm(), "{fluid_loses:?} vs {drag:?}");
+}
+
+/// Particles falling through 0.5 mm cells, each particle spread over up to
+/// eight of them, packing on the floor: at every CFD step the volume in the
+/// void fraction plus what the bound clipped equals the particles' true
+/// volume to 1e-10 relative (round-off of ~1e4 sums), and alpha stays within
+/// [alphaMin, 1]. (tutorials/voidfraction does the same on a graded mesh.)
+#[test]
+fn particle_volume_is_conserved_in_the_void_fraction_at_every_step() {
+    let mut w = world("");
+    let mesh = FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 8e-3, 1.2e-3), [8, 16, 1], ["wall", "wall", "wall", "wall", "empty", "empty"]);
+    w.set_mesh(mesh).unwrap();
+    for i in 0..8 {
+        for j in 0..8 {
+            w.add_particle(Vec3::new(3e-4 + 4.5e-4 * i as f64, 4e-3 + 4.2e-4 * j as f64, 6e-4), Vec3::zeros()).unwrap();
+        }
+    }
+    let n = w.mesh().unwrap().n_cells();
+    let zeros = vec![0.0; 3 * n];
+    w.set_fluid(&zeros, &zeros, Some(&zeros), 747.0, 1.6734e-6).unwrap();
+    let vp = std::f64::consts::PI / 6.0 * 4e-4f64.powi(3);
+    for _ in 0..60 {
+        w.evolve(5e-4).unwrap();
+        let (alpha, _, _, _) = exchange(&w);
+        let vol = &w.mesh().unwrap().cell_volumes;
+        let field: f64 = (0..n).map(|c| (1.0 - alpha[c]) * vol[c]).sum();
+        let truth = w.particles.len() as f64 * vp;
+        let clipped = w.stats.volume.clipped;
+        assert!((field + clipped - truth).abs() < 1e-10 * truth, "{field} + {clipped} vs {truth}");
+        assert!(alpha.iter().all(|&a| (0.3..=1.0).contains(&a)));
+    }
+}
