@@ -114,9 +114,14 @@ impl Walls {
 
     /// Bin the triangles on a grid of spacing about 2 `reach` over `bounds`.
     pub fn from_triangles(triangles: Vec<Triangle>, bounds: (Vec3, Vec3), reach: f64) -> Walls {
-        let h = (2.0 * reach).max(1e-12);
+        // Bins of about twice the reach, but never more than ~8 per triangle:
+        // small particles in a large box would otherwise ask for millions.
+        let span = bounds.1 - bounds.0;
+        let max_bins = (8 * triangles.len()).max(4096) as f64;
+        let coarse = ((span.x.max(1e-12) * span.y.max(1e-12) * span.z.max(1e-12)) / max_bins).cbrt();
+        let h = (2.0 * reach).max(coarse).max(1e-12);
         let origin = bounds.0 - Vec3::repeat(h);
-        let ext = bounds.1 - bounds.0 + Vec3::repeat(2.0 * h);
+        let ext = span + Vec3::repeat(2.0 * h);
         let mut n = [1usize; 3];
         for a in 0..3 {
             n[a] = ((ext[a] / h).ceil() as usize).clamp(1, 4096);

@@ -39,6 +39,9 @@ pub struct Stats {
     pub volume: VolumeBalance,
 }
 
+/// Below this many particles a step runs on one thread.
+const SMALL_SCENE: usize = 2000;
+
 /// Smallest number of particles per parallel task in the cheap per-particle
 /// loops (so that task overhead stays negligible).
 const PAR_MIN: usize = 4096;
@@ -105,6 +108,9 @@ pub struct World {
     scratch: PairScratch,
     overlap_warned: bool,
     pool: std::sync::Arc<rayon::ThreadPool>,
+    /// A one-thread pool for small scenes, where waking more threads costs
+    /// more than it saves.
+    pool_small: std::sync::Arc<rayon::ThreadPool>,
 }
 
 /// Mesh-derived state, available once the mesh is set.
@@ -177,6 +183,13 @@ impl World {
             scratch: PairScratch::default(),
             overlap_warned: false,
             pool: std::sync::Arc::new(pool),
+            pool_small: std::sync::Arc::new(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(1)
+                    .thread_name(|_| "rust-dem-s".into())
+                    .build()
+                    .map_err(|e| DemError::Input(format!("cannot start a DEM thread: {e}")))?,
+            ),
             settings,
         })
     }
@@ -401,7 +414,7 @@ impl World {
         };
         // The whole step runs inside the world's pool: its parallel loops
         // then need no hop between threads.
-        let pool = self.pool.clone();
+        let pool = if self.particles.len() < SMALL_SCENE { self.pool_small.clone() } else { self.pool.clone() };
         let result = pool.install(|| self.evolve_with(&geo, dt));
         self.geometry = Some(geo);
         result
