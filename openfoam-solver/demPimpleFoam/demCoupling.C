@@ -300,6 +300,19 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
         "rdem_world_set_time"
     );
 
+    // Start from the void fraction of the particles present now (initial
+    // particles or a restart), so that d(alpha)/dt has no jump at the first step.
+    {
+        RdemExchange ex;
+        ex.voidfraction = voidfraction_.primitiveFieldRef().data();
+        ex.ksl = Ksl_.primitiveFieldRef().data();
+        ex.us = reinterpret_cast<double*>(Us_.primitiveFieldRef().data());
+        ex.f_explicit = reinterpret_cast<double*>(fExplicit_.primitiveFieldRef().data());
+        ex.n_cells = mesh_.nCells();
+        check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+        voidfraction_.correctBoundaryConditions();
+    }
+
     RdemStats s;
     check(lib_.world_stats(world_, &s), "rdem_world_stats");
     Info<< "DEM: " << s.n_particles << " particles, DEM step "

@@ -142,7 +142,7 @@ impl TimeSeries {
         let s = &world.stats;
         writeln!(
             self.file,
-            "{:.9e}\t{}\t{}\t{}\t{}\t{}\t{:.6e}\t{:.4}\t{:.9e}\t{:.9e}\t{:.3e}\t{}",
+            "{:.9e}\t{}\t{}\t{}\t{}\t{}\t{:.6e}\t{:.4}\t{:.16e}\t{:.16e}\t{:.16e}\t{}",
             world.time,
             world.particles.len(),
             s.injected,

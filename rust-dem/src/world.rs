@@ -253,6 +253,9 @@ impl World {
                 self.load_particles(&self.case_dir.join(file))?;
             }
         }
+        // The void fraction of the particles present at the start, so that
+        // the first d(alpha)/dt sees no jump from an empty field.
+        self.refresh_void_fraction();
         Ok(())
     }
 
