@@ -260,6 +260,8 @@ pub struct CouplingProps {
     pub void_fraction: VoidFractionModel,
     /// Lower bound of the void fraction [-].
     pub alpha_min: f64,
+    /// Diffusion sweeps smoothing the solids fraction (0: none).
+    pub smoothing: usize,
     /// Forces.
     pub forces: FluidForces,
     /// Patches through which particles leave (and are removed).
@@ -590,7 +592,7 @@ impl Settings {
             Some(d) => {
                 // Keys read by the solver (demPimpleFoam) are accepted here too.
                 d.check_keys(&[
-                    "voidFractionModel", "alphaMin", "forces", "dragCorrection", "outletPatches", "ddtVoidfraction",
+                    "voidFractionModel", "alphaMin", "smoothing", "forces", "dragCorrection", "outletPatches", "ddtVoidfraction",
                     "laminarSwitch", "library",
                 ])?;
                 let mut forces = FluidForces {
@@ -626,6 +628,7 @@ impl Settings {
                         _ => VoidFractionModel::Divided,
                     },
                     alpha_min: in_range(d, "alphaMin", d.scalar_or("alphaMin", 0.3)?, 0.01, 1.0, "[0.01, 1]")?,
+                    smoothing: d.label_or("smoothing", 0)?.clamp(0, 1000) as usize,
                     forces,
                     outlet_patches: if d.contains("outletPatches") { d.words("outletPatches")? } else { vec![] },
                 }
@@ -633,6 +636,7 @@ impl Settings {
             None => CouplingProps {
                 void_fraction: VoidFractionModel::Divided,
                 alpha_min: 0.3,
+                smoothing: 0,
                 forces: FluidForces { drag: true, pressure_gradient: true, lift: false, di_felice: false },
                 outlet_patches: vec![],
             },

@@ -108,6 +108,26 @@ pub fn solid_volume(
     }
 }
 
+/// Smooth the solid volume by `sweeps` explicit diffusion sweeps of the
+/// solids fraction phi = V_s / V_cell across internal faces: the exchange
+/// through a face is lambda min(V_c, V_n) (phi_n - phi_c) with lambda = 1/7,
+/// stable on hexahedra; volume moves from cell to cell, so the total is kept.
+pub fn smooth_solid(mesh: &FoamMesh, solid: &mut [f64], sweeps: usize) {
+    const LAMBDA: f64 = 1.0 / 7.0;
+    let vol = &mesh.cell_volumes;
+    let mut flux = vec![0.0; mesh.n_internal_faces()];
+    for _ in 0..sweeps {
+        for (f, fl) in flux.iter_mut().enumerate() {
+            let (o, n) = (mesh.owner[f], mesh.neighbour[f]);
+            *fl = LAMBDA * vol[o].min(vol[n]) * (solid[n] / vol[n] - solid[o] / vol[o]);
+        }
+        for (f, &fl) in flux.iter().enumerate() {
+            solid[mesh.owner[f]] += fl;
+            solid[mesh.neighbour[f]] -= fl;
+        }
+    }
+}
+
 /// Void fraction alpha = 1 - V_s / V_cell, bounded below by `alpha_min`.
 ///
 /// Volume that does not fit under the bound is not dropped (as CFDEM does)

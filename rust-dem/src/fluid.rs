@@ -77,7 +77,8 @@ pub fn saffman_mei_lift(u: &Vec3, v: &Vec3, w: &Vec3, r: f64, fp: &FluidProps) -
 }
 
 /// Di Felice (1994) correction of the single-particle drag for the
-/// neighbours: alpha^(-chi), chi = 3.7 - 0.65 exp(-(1.5 - log10 Re_p)^2 / 2).
+/// neighbours: alpha^(-chi), chi = 3.7 - 0.65 exp(-(1.5 - log10 Re_p)^2 / 2),
+/// Re_p from the superficial slip.
 pub fn di_felice_factor(alpha: f64, re_p: f64) -> f64 {
     let l = 1.5 - re_p.max(1e-12).log10();
     let chi = 3.7 - 0.65 * (-0.5 * l * l).exp();
@@ -90,10 +91,16 @@ pub fn fluid_force(on: &FluidForces, f: &FluidAtParticle, v: &Vec3, r: f64, fp: 
     let mut out = FluidForce::default();
     if on.drag {
         let slip = (f.u - v).norm();
-        out.beta = schiller_naumann_beta(slip, 2.0 * r, fp);
-        if on.di_felice {
-            out.beta *= di_felice_factor(f.alpha, fp.rho * slip * 2.0 * r / fp.mu);
-        }
+        out.beta = if on.di_felice {
+            // Di Felice (1994): the drag of an isolated sphere at the
+            // superficial slip alpha |u - v|, times alpha^(-chi):
+            // F = beta_SN(alpha |u - v|) alpha (u - v) alpha^(-chi).
+            let a = f.alpha.clamp(1e-3, 1.0);
+            let sup = a * slip;
+            schiller_naumann_beta(sup, 2.0 * r, fp) * a * di_felice_factor(a, fp.rho * sup * 2.0 * r / fp.mu)
+        } else {
+            schiller_naumann_beta(slip, 2.0 * r, fp)
+        };
     }
     if on.pressure_gradient {
         // -V grad(p_abs) with p_abs = rho (p + g.x): pressure force plus buoyancy.

@@ -508,6 +508,7 @@ impl World {
 
     fn map_volume(&mut self, geo: &Geometry) {
         coupling::solid_volume(&geo.mesh, &self.particles, self.settings.coupling.void_fraction, &geo.per, &self.satellites, &mut self.solid);
+        coupling::smooth_solid(&geo.mesh, &mut self.solid, self.settings.coupling.smoothing);
         self.stats.volume = coupling::void_fraction(&geo.mesh, &mut self.solid, self.settings.coupling.alpha_min, &mut self.alpha);
     }
 
