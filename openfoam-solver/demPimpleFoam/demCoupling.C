@@ -13,6 +13,7 @@
 #include <climits>
 #include <cstdlib>
 #include <vector>
+#include <chrono>
 
 // * * * * * * * * * * * * * Private Member Functions  * * * * * * * * * * * //
 
@@ -258,7 +259,8 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
     ReCrit_(-1),
     bulkPatch_(),
     bulkDiameter_(0),
-    Re_(0)
+    Re_(0),
+    demTime_(0)
 {
     if (couplingDict_.found("laminarSwitch"))
     {
@@ -327,6 +329,25 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
 
 Foam::demCoupling::~demCoupling()
 {
+    if (world_ && lib_.world_stats)
+    {
+        // Where the time went: fluid (everything but the DEM calls) and DEM stages.
+        RdemStats s;
+        if (lib_.world_stats(world_, &s) == RdemOk)
+        {
+            const scalar total = mesh_.time().elapsedClockTime();
+            const scalar stages =
+                s.time_neighbour_list + s.time_forces + s.time_integrate
+              + s.time_locate + s.time_coupling + s.time_insertion;
+            Info<< nl << "Time: " << total << " s wall, of which DEM calls "
+                << demTime_ << " s (neighbour list " << s.time_neighbour_list
+                << ", forces " << s.time_forces << ", integrate "
+                << s.time_integrate << ", locate " << s.time_locate
+                << ", coupling " << s.time_coupling << ", insertion "
+                << s.time_insertion << ", other " << demTime_ - stages
+                << ") and fluid " << total - demTime_ << " s" << endl;
+        }
+    }
     if (world_ && lib_.world_destroy)
     {
         lib_.world_destroy(world_);
@@ -368,6 +389,7 @@ void Foam::demCoupling::evolve
     f.rho = rho.value();
     f.nu = gAverage(nu.primitiveField());
 
+    const auto start = std::chrono::steady_clock::now();
     check
     (
         lib_.world_evolve(world_, &f, mesh_.time().deltaTValue()),
@@ -386,6 +408,7 @@ void Foam::demCoupling::evolve
     ex.f_explicit = reinterpret_cast<double*>(fExplicit_.primitiveFieldRef().data());
     ex.n_cells = mesh_.nCells();
     check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+    demTime_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     voidfraction_.correctBoundaryConditions();
     Ksl_.correctBoundaryConditions();

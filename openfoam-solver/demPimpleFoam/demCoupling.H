@@ -106,6 +106,9 @@ class demCoupling
         //- Bulk Reynolds number of the last step
         scalar Re_;
 
+        //- Wall time spent in the DEM calls [s]
+        scalar demTime_;
+
 
     // Private Member Functions
 

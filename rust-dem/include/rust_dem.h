@@ -16,7 +16,7 @@
 #include <stdint.h>
 
 // Version of this ABI; a caller built against another header refuses to run.
-#define RDEM_ABI_VERSION 1
+#define RDEM_ABI_VERSION 2
 
 // Status of a call.
 typedef enum RdemStatus {
@@ -137,6 +137,18 @@ typedef struct RdemStats {
   double field_volume;
   // Volume not placed because of the alphaMin bound [m^3].
   double clipped_volume;
+  // Wall time so far in neighbour-list builds [s].
+  double time_neighbour_list;
+  // Wall time so far in contact, fluid and body forces [s].
+  double time_forces;
+  // Wall time so far in the integration [s].
+  double time_integrate;
+  // Wall time so far finding cells [s].
+  double time_locate;
+  // Wall time so far in the void fraction and exchange sums [s].
+  double time_coupling;
+  // Wall time so far in insertion [s].
+  double time_insertion;
 } RdemStats;
 
 #ifdef __cplusplus

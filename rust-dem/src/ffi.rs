@@ -18,7 +18,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
 /// Version of this ABI; a caller built against another header refuses to run.
-pub const RDEM_ABI_VERSION: u32 = 1;
+pub const RDEM_ABI_VERSION: u32 = 2;
 
 /// Status of a call.
 #[repr(C)]
@@ -153,6 +153,18 @@ pub struct RdemStats {
     pub field_volume: f64,
     /// Volume not placed because of the alphaMin bound [m^3].
     pub clipped_volume: f64,
+    /// Wall time so far in neighbour-list builds [s].
+    pub time_neighbour_list: f64,
+    /// Wall time so far in contact, fluid and body forces [s].
+    pub time_forces: f64,
+    /// Wall time so far in the integration [s].
+    pub time_integrate: f64,
+    /// Wall time so far finding cells [s].
+    pub time_locate: f64,
+    /// Wall time so far in the void fraction and exchange sums [s].
+    pub time_coupling: f64,
+    /// Wall time so far in insertion [s].
+    pub time_insertion: f64,
 }
 
 thread_local! {
@@ -515,6 +527,12 @@ pub unsafe extern "C" fn rdem_world_stats(world: *const RdemWorld, out: *mut Rde
             particle_volume: s.volume.particles,
             field_volume: s.volume.field,
             clipped_volume: s.volume.clipped,
+            time_neighbour_list: wd.timers.neighbour_list,
+            time_forces: wd.timers.forces,
+            time_integrate: wd.timers.integrate,
+            time_locate: wd.timers.locate,
+            time_coupling: wd.timers.coupling,
+            time_insertion: wd.timers.insertion,
         };
         Ok(())
     })
