@@ -657,9 +657,9 @@ impl Settings {
         let skin = match top.sub_dict_opt("neighbourList") {
             Some(n) => {
                 n.check_keys(&["skin"])?;
-                positive(n, "skin", n.scalar_or("skin", 0.25 * particles.diameter)?)?
+                positive(n, "skin", n.scalar_or("skin", 0.5 * particles.diameter)?)?
             }
-            None => 0.25 * particles.diameter,
+            None => 0.5 * particles.diameter,
         };
         Ok(Settings {
             source: path.to_path_buf(),
