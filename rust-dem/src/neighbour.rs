@@ -8,7 +8,31 @@ use crate::contact::History;
 use crate::particles::Particles;
 use crate::walls::Walls;
 use rayon::prelude::*;
-use std::collections::HashMap;
+use std::collections::HashMap as StdHashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// Hasher for contact keys (pairs of u64 ids): a multiply-rotate mix, far
+/// cheaper than the default SipHash (these maps are internal, not exposed to
+/// untrusted keys). The maps' contents and lookups do not depend on it.
+#[derive(Default, Clone, Copy)]
+pub struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.write_u64(*b as u64);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+}
+
+/// Map from contact keys to histories.
+pub type HashMap<K, V> = StdHashMap<K, V, BuildHasherDefault<KeyHasher>>;
 
 /// Periodic box: which axes are periodic and their lengths.
 #[derive(Debug, Clone, Copy)]
