@@ -368,7 +368,6 @@ impl NeighbourList {
         self.cells.pairs(&build_pos, cutoff, per, &mut self.scratch);
         // Group by the smaller index (CSR), then by the larger: a fixed order
         // of the force sums whatever the binning.
-        self.scratch.par_sort_unstable();
         // Keep only pairs within their own contact distance plus the skin.
         let (pos, rad) = (&build_pos, &p.radius);
         self.scratch.retain(|&(i, j)| {
@@ -376,6 +375,28 @@ impl NeighbourList {
             let lim = rad[i] + rad[j] + skin;
             per.separation(&pos[i], &pos[j]).norm_squared() < lim * lim
         });
+        // Counting sort by i, then each particle's short list by j: the order
+        // (and so the order of the force sums) is fixed whatever the binning.
+        {
+            let mut count = vec![0u32; n + 1];
+            for &(i, _) in &self.scratch {
+                count[i as usize + 1] += 1;
+            }
+            for i in 0..n {
+                count[i + 1] += count[i];
+            }
+            let seg = count.clone();
+            let mut sorted = vec![(0u32, 0u32); self.scratch.len()];
+            for &(i, j) in &self.scratch {
+                let slot = &mut count[i as usize];
+                sorted[*slot as usize] = (i, j);
+                *slot += 1;
+            }
+            for i in 0..n {
+                sorted[seg[i] as usize..seg[i + 1] as usize].sort_unstable_by_key(|&(_, j)| j);
+            }
+            self.scratch = sorted;
+        }
         self.pi.clear();
         self.pj.clear();
         self.hist.clear();
