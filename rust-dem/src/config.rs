@@ -251,6 +251,9 @@ pub struct FluidForces {
     pub lift: bool,
     /// Di Felice's void-fraction correction of the drag, alpha^(-chi).
     pub di_felice: bool,
+    /// Fluid velocity at the particle interpolated with the cell's
+    /// least-squares gradient (else the cell value).
+    pub interpolate: bool,
 }
 
 /// Coupling settings read by the DEM (the solver reads its own keys of the same dictionary).
@@ -592,7 +595,7 @@ impl Settings {
             Some(d) => {
                 // Keys read by the solver (demPimpleFoam) are accepted here too.
                 d.check_keys(&[
-                    "voidFractionModel", "alphaMin", "smoothing", "forces", "dragCorrection", "outletPatches", "ddtVoidfraction",
+                    "voidFractionModel", "alphaMin", "smoothing", "forces", "dragCorrection", "fluidVelocity", "outletPatches", "ddtVoidfraction",
                     "laminarSwitch", "library",
                 ])?;
                 let mut forces = FluidForces {
@@ -600,6 +603,7 @@ impl Settings {
                     pressure_gradient: false,
                     lift: false,
                     di_felice: d.selection_or("dragCorrection", &["none", "diFelice"], "none")? == "diFelice",
+                    interpolate: d.selection_or("fluidVelocity", &["cell", "interpolated"], "cell")? == "interpolated",
                 };
                 let allowed = ["drag", "pressureGradient", "lift"];
                 let names = if d.contains("forces") {
@@ -637,7 +641,7 @@ impl Settings {
                 void_fraction: VoidFractionModel::Divided,
                 alpha_min: 0.3,
                 smoothing: 0,
-                forces: FluidForces { drag: true, pressure_gradient: true, lift: false, di_felice: false },
+                forces: FluidForces { drag: true, pressure_gradient: true, lift: false, di_felice: false, interpolate: false },
                 outlet_patches: vec![],
             },
         };

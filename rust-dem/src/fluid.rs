@@ -16,6 +16,9 @@ pub struct FluidAtParticle {
     pub curl_u: Vec3,
     /// Void fraction of the cell [-] (for the Di Felice correction).
     pub alpha: f64,
+    /// Least-squares gradient of u, (grad u)_ij = d u_i / d x_j [1/s]
+    /// (zero unless the velocity is interpolated).
+    pub grad_u: nalgebra::Matrix3<f64>,
 }
 
 /// Uniform fluid properties.
@@ -85,6 +88,17 @@ pub fn di_felice_factor(alpha: f64, re_p: f64) -> f64 {
     alpha.clamp(1e-3, 1.0).powf(-chi)
 }
 
+/// The fluid seen by a particle at offset `dx` from its cell centre: the
+/// cell's state with u interpolated from its gradient when switched on.
+#[inline]
+pub fn at_particle(cell: &FluidAtParticle, dx: &Vec3, interpolate: bool) -> FluidAtParticle {
+    let mut f = *cell;
+    if interpolate {
+        f.u += cell.grad_u * dx;
+    }
+    f
+}
+
 /// All switched-on fluid forces on a particle of radius `r` and velocity `v`.
 #[inline]
 pub fn fluid_force(on: &FluidForces, f: &FluidAtParticle, v: &Vec3, r: f64, fp: &FluidProps) -> FluidForce {
@@ -141,8 +155,8 @@ mod tests {
     #[test]
     fn buoyancy_is_the_weight_of_displaced_fluid() {
         let fp = FluidProps { rho: 747.0, mu: 1.25e-3, g: Vec3::new(0.0, -9.81, 0.0) };
-        let on = FluidForces { drag: false, pressure_gradient: true, lift: false, di_felice: false };
-        let at = FluidAtParticle { u: Vec3::zeros(), grad_p: Vec3::zeros(), curl_u: Vec3::zeros(), alpha: 1.0 };
+        let on = FluidForces { drag: false, pressure_gradient: true, lift: false, di_felice: false, interpolate: false };
+        let at = FluidAtParticle { u: Vec3::zeros(), grad_p: Vec3::zeros(), curl_u: Vec3::zeros(), alpha: 1.0, grad_u: nalgebra::Matrix3::zeros() };
         let f = fluid_force(&on, &at, &Vec3::zeros(), 2e-4, &fp);
         let want = 747.0 * 4.0 / 3.0 * PI * 8e-12 * 9.81;
         assert!((f.pressure.y - want).abs() < 1e-12 * want.max(1.0));

@@ -37,6 +37,8 @@ const CHUNK: usize = 2048;
 
 /// Everything the force evaluation reads besides the particles.
 pub struct ForceInputs<'a> {
+    /// Cell centres [m] (for the interpolated fluid velocity).
+    pub centres: &'a [Vec3],
     /// Particle-particle law.
     pub pp: &'a ContactLaw,
     /// Particle-wall law.
@@ -183,8 +185,9 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                 let i = chunk * CHUNK + m;
                 let mut f = *force + inp.gravity * mass[i];
                 if fluid_on {
-                    let at = &inp.fluid[cell[i]];
-                    let fl = fluid::fluid_force(&inp.forces, at, &vel[i], radius[i], inp.fluid_props);
+                    let c = cell[i];
+                    let at = fluid::at_particle(&inp.fluid[c], &(pos[i] - inp.centres[c]), inp.forces.interpolate);
+                    let fl = fluid::fluid_force(&inp.forces, &at, &vel[i], radius[i], inp.fluid_props);
                     f += fl.pressure + (at.u - vel[i]) * fl.beta + fl.explicit;
                 }
                 let mut t = *torque;

@@ -244,7 +244,7 @@ impl World {
             None => None,
         };
         let n = mesh.n_cells();
-        self.fluid = vec![FluidAtParticle { u: Vec3::zeros(), grad_p: Vec3::zeros(), curl_u: Vec3::zeros(), alpha: 1.0 }; n];
+        self.fluid = vec![FluidAtParticle { u: Vec3::zeros(), grad_p: Vec3::zeros(), curl_u: Vec3::zeros(), alpha: 1.0, grad_u: nalgebra::Matrix3::zeros() }; n];
         self.alpha = vec![1.0; n];
         self.sums.reset(n);
         self.geometry = Some(Geometry { mesh, walls, per, outflow });
@@ -403,10 +403,46 @@ impl World {
             }
             f.alpha = self.alpha[c];
         }
+        if self.settings.coupling.forces.interpolate {
+            self.velocity_gradients();
+        }
         self.fluid_props = FluidProps { rho, mu: rho * nu, g: self.gravity };
         self.laws.0.viscosity = rho * nu;
         self.laws.1.viscosity = rho * nu;
         Ok(())
+    }
+
+    /// Least-squares gradient of the fluid velocity in every cell from its
+    /// face neighbours (weights 1/|d|^2): exact for a linear field. A
+    /// direction without neighbours (through a one-cell slab) gets no gradient.
+    fn velocity_gradients(&mut self) {
+        let Some(geo) = self.geometry.as_ref() else { return };
+        let m = &geo.mesh;
+        let grads: Vec<nalgebra::Matrix3<f64>> = (0..m.n_cells())
+            .map(|c| {
+                let mut g = nalgebra::Matrix3::<f64>::zeros();
+                let mut b = nalgebra::Matrix3::<f64>::zeros();
+                for &f in m.cell_faces(c) {
+                    if f >= m.n_internal_faces() {
+                        continue;
+                    }
+                    let o = if m.owner[f] == c { m.neighbour[f] } else { m.owner[f] };
+                    let d = m.cell_centres[o] - m.cell_centres[c];
+                    let w = 1.0 / d.norm_squared();
+                    g += d * d.transpose() * w;
+                    b += d * (self.fluid[o].u - self.fluid[c].u).transpose() * w;
+                }
+                // Regularise the directions without neighbours.
+                let reg = 1e-12 * g.trace().max(1e-300);
+                match (g + nalgebra::Matrix3::identity() * reg).try_inverse() {
+                    Some(inv) => (inv * b).transpose(),
+                    None => nalgebra::Matrix3::zeros(),
+                }
+            })
+            .collect();
+        for (f, gu) in self.fluid.iter_mut().zip(grads) {
+            f.grad_u = gu;
+        }
     }
 
     /// Advance the particles from `self.time` by `dt` (one CFD step) in equal
@@ -473,7 +509,7 @@ impl World {
             if exchange {
                 // The velocities the drag of this sub-step was computed with.
                 let t0 = std::time::Instant::now();
-                self.accumulate_exchange();
+                self.accumulate_exchange(geo);
                 lap(&mut self.timers.coupling, t0);
             }
             self.time += h;
@@ -649,6 +685,7 @@ impl World {
         }
         let t0 = lap(&mut self.timers.neighbour_list, t0);
         let inp = ForceInputs {
+            centres: &geo.mesh.cell_centres,
             pp: &self.laws.0,
             pw: &self.laws.1,
             walls: &geo.walls,
@@ -666,15 +703,22 @@ impl World {
         self.stats.max_overlap_ratio = self.stats.max_overlap_ratio.max(st.max_overlap_ratio);
     }
 
-    fn accumulate_exchange(&mut self) {
+    fn accumulate_exchange(&mut self, geo: &Geometry) {
         let forces = self.settings.coupling.forces;
         let p = &self.particles;
+        let centres = &geo.mesh.cell_centres;
         for i in 0..p.len() {
             let c = p.cell[i];
-            let f = fluid::fluid_force(&forces, &self.fluid[c], &p.vel[i], p.radius[i], &self.fluid_props);
+            let dx = p.pos[i] - centres[c];
+            let at = fluid::at_particle(&self.fluid[c], &dx, forces.interpolate);
+            let f = fluid::fluid_force(&forces, &at, &p.vel[i], p.radius[i], &self.fluid_props);
             self.sums.beta[c] += f.beta;
             self.sums.beta_v[c] += p.vel[i] * f.beta;
-            self.sums.explicit[c] += f.explicit;
+            // The drag the particle felt, beta (u_p - v), differs from the
+            // implicit part beta (U_cell - v) by beta (u_p - U_cell): that goes
+            // into the explicit force, so the fluid loses exactly what the
+            // particle gains.
+            self.sums.explicit[c] += f.explicit + (at.u - self.fluid[c].u) * f.beta;
         }
         self.sums.n_sub += 1;
     }

@@ -95,3 +95,80 @@ fn particle_volume_is_conserved_in_the_void_fraction_at_every_step() {
         assert!(alpha.iter().all(|&a| (0.3..=1.0).contains(&a)));
     }
 }
+
+fn sheared_world(interp: &str) -> World {
+    let s = Settings::parse(
+        &format!(
+            "particles {{ diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
+             contact {{ restitution 0.8; friction 0.1; }}
+             periodic (z);
+             timeStep {{ deltaT 1e-6; }}
+             coupling {{ forces (drag lift); fluidVelocity {interp}; }}"
+        ),
+        "test/demProperties",
+    )
+    .unwrap();
+    let mut w = World::new(s, Vec3::zeros(), std::path::Path::new("/tmp")).unwrap();
+    w.set_mesh(FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 4e-3, 1.2e-3), [4, 4, 1], ["wall", "wall", "wall", "wall", "empty", "empty"])).unwrap();
+    w
+}
+
+/// u = (50 x + 100 y, 20 x, 0) is linear: the least-squares gradient is exact,
+/// so the drag on a particle at rest off its cell centre is that of the exact
+/// local velocity (1e-9 relative: round-off of the gradient solve), while the
+/// cell value is off by the gradient times the offset.
+#[test]
+fn interpolated_velocity_is_exact_in_a_linear_field() {
+    let field = |x: Vec3| Vec3::new(50.0 * x.x + 100.0 * x.y, 20.0 * x.x, 0.0);
+    for (interp, exact) in [("interpolated", true), ("cell", false)] {
+        let mut w = sheared_world(interp);
+        let x = Vec3::new(1.3e-3, 2.2e-3, 6e-4);
+        w.add_particle(x, Vec3::zeros()).unwrap();
+        let m = w.mesh().unwrap();
+        let n = m.n_cells();
+        let u: Vec<f64> = (0..n).flat_map(|c| { let v = field(m.cell_centres[c]); [v.x, v.y, v.z] }).collect();
+        let zeros = vec![0.0; 3 * n];
+        w.set_fluid(&u, &zeros, Some(&zeros), 747.0, 1.6734e-6).unwrap();
+        w.evolve(1e-6).unwrap();
+        let want = field(x);
+        let beta = rust_dem::fluid::schiller_naumann_beta(want.norm(), 4e-4, &rust_dem::fluid::FluidProps { rho: 747.0, mu: 747.0 * 1.6734e-6, g: Vec3::zeros() });
+        let f = w.particles.force[0];
+        let rel = (f - want * beta).norm() / (want * beta).norm();
+        if exact {
+            assert!(rel < 1e-6, "interpolated: rel {rel}");
+        } else {
+            assert!(rel > 1e-3, "the cell value should differ: rel {rel}");
+        }
+    }
+}
+
+/// With the cell value or the interpolated velocity, the fluid loses exactly what the
+/// particles gain: over one sub-step, the sum of the particles' forces (no
+/// gravity, no contacts) equals the sum over cells of Ksl V (U - Us) plus
+/// fExplicit V (which carries the interpolation difference and the lift).
+#[test]
+fn interpolation_keeps_newtons_third_law() {
+    for mode in ["cell", "interpolated"] {
+        let mut w = sheared_world(mode);
+        for (i, x) in [0.5e-3, 1.4e-3, 2.6e-3, 3.3e-3].iter().enumerate() {
+            w.add_particle(Vec3::new(*x, 0.7e-3 + 0.8e-3 * i as f64, 6e-4), Vec3::new(0.01, 0.0, 0.0)).unwrap();
+        }
+        let m = w.mesh().unwrap();
+        let n = m.n_cells();
+        let u: Vec<f64> = (0..n).flat_map(|c| [100.0 * m.cell_centres[c].y, 0.0, 0.0]).collect();
+        let curl: Vec<f64> = (0..n).flat_map(|_| [0.0, 0.0, -100.0]).collect();
+        let zeros = vec![0.0; 3 * n];
+        w.set_fluid(&u, &zeros, Some(&curl), 747.0, 1.6734e-6).unwrap();
+        w.evolve(1e-6).unwrap();
+        let (_, ksl, us, fe) = exchange(&w);
+        let vol = &w.mesh().unwrap().cell_volumes;
+        let mut fluid_loses = Vec3::zeros();
+        for c in 0..n {
+            for d in 0..3 {
+                fluid_loses[d] += ksl[c] * vol[c] * (u[3 * c + d] - us[3 * c + d]) + fe[3 * c + d] * vol[c];
+            }
+        }
+        let gained: Vec3 = w.particles.force.iter().sum();
+        assert!((fluid_loses - gained).norm() < 1e-12 * gained.norm(), "{mode}: {fluid_loses:?} vs {gained:?}");
+    }
+}
