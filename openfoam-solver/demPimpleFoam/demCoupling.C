@@ -175,6 +175,23 @@ void Foam::demCoupling::sendMesh()
 }
 
 
+void Foam::demCoupling::fetchExchange()
+{
+    RdemExchange ex;
+    ex.voidfraction = voidfraction_.primitiveFieldRef().data();
+    ex.ksl = Ksl_.primitiveFieldRef().data();
+    ex.us = reinterpret_cast<double*>(Us_.primitiveFieldRef().data());
+    ex.f_explicit = reinterpret_cast<double*>(fExplicit_.primitiveFieldRef().data());
+    ex.n_cells = mesh_.nCells();
+    check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+
+    voidfraction_.correctBoundaryConditions();
+    Ksl_.correctBoundaryConditions();
+    Us_.correctBoundaryConditions();
+    fExplicit_.correctBoundaryConditions();
+}
+
+
 Foam::fileName Foam::demCoupling::demDir(const word& timeName) const
 {
     return mesh_.time().path()/timeName/"dem";
@@ -304,16 +321,7 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
 
     // Start from the void fraction of the particles present now (initial
     // particles or a restart), so that d(alpha)/dt has no jump at the first step.
-    {
-        RdemExchange ex;
-        ex.voidfraction = voidfraction_.primitiveFieldRef().data();
-        ex.ksl = Ksl_.primitiveFieldRef().data();
-        ex.us = reinterpret_cast<double*>(Us_.primitiveFieldRef().data());
-        ex.f_explicit = reinterpret_cast<double*>(fExplicit_.primitiveFieldRef().data());
-        ex.n_cells = mesh_.nCells();
-        check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
-        voidfraction_.correctBoundaryConditions();
-    }
+    fetchExchange();
 
     RdemStats s;
     check(lib_.world_stats(world_, &s), "rdem_world_stats");
@@ -401,19 +409,8 @@ void Foam::demCoupling::evolve
         "rdem_world_set_time"
     );
 
-    RdemExchange ex;
-    ex.voidfraction = voidfraction_.primitiveFieldRef().data();
-    ex.ksl = Ksl_.primitiveFieldRef().data();
-    ex.us = reinterpret_cast<double*>(Us_.primitiveFieldRef().data());
-    ex.f_explicit = reinterpret_cast<double*>(fExplicit_.primitiveFieldRef().data());
-    ex.n_cells = mesh_.nCells();
-    check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+    fetchExchange();
     demTime_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
-    voidfraction_.correctBoundaryConditions();
-    Ksl_.correctBoundaryConditions();
-    Us_.correctBoundaryConditions();
-    fExplicit_.correctBoundaryConditions();
 
     RdemStats s;
     check(lib_.world_stats(world_, &s), "rdem_world_stats");

@@ -115,6 +115,9 @@ class demCoupling
         void loadLibrary();
         void check(RdemStatus status, const char* call) const;
         void sendMesh();
+
+        //- Copy the DEM's coupling fields into voidfraction, Ksl, Us, fExplicit
+        void fetchExchange();
         fileName demDir(const word& timeName) const;
 
 
