@@ -247,6 +247,15 @@ fn cohesive_pair_at_rest_settles_at_the_hertz_cohesion_balance() {
 // ------------------------------------------------------------------ test 2
 
 /// Dimensionless damping coefficient c of the Hertz dashpot gamma_n = c
+/// One classical Runge-Kutta step of x' = v, v' = acc(x, v).
+fn rk4(x: f64, v: f64, h: f64, acc: &dyn Fn(f64, f64) -> f64) -> (f64, f64) {
+    let (k1x, k1v) = (v, acc(x, v));
+    let (k2x, k2v) = (v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
+    let (k3x, k3v) = (v + 0.5 * h * k2v, acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
+    let (k4x, k4v) = (v + h * k3v, acc(x + h * k3x, v + h * k3v));
+    (x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x), v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v))
+}
+
 /// sqrt(S_n m*) giving restitution `e` without cohesion, found here
 /// independently of the library: x'' = -x^(3/2) - c sqrt(3/2) x^(1/4) x'
 /// (repulsive part clamped at zero), x(0) = 0, x'(0) = 1, e = -x'(exit).
@@ -255,12 +264,7 @@ fn damping_for(e: f64) -> f64 {
         let acc = |x: f64, v: f64| if x <= 0.0 { 0.0 } else { -(x.powf(1.5) + c * 1.5f64.sqrt() * x.powf(0.25) * v).max(0.0) };
         let (mut x, mut v, h) = (0.0f64, 1.0f64, 2e-4);
         for _ in 0..200_000 {
-            let (k1x, k1v) = (v, acc(x, v));
-            let (k2x, k2v) = (v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
-            let (k3x, k3v) = (v + 0.5 * h * k2v, acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
-            let (k4x, k4v) = (v + h * k3v, acc(x + h * k3x, v + h * k3v));
-            x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-            v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+            (x, v) = rk4(x, v, h, &acc);
             if x <= 0.0 {
                 break;
             }
@@ -284,12 +288,7 @@ fn cohesive_reference(u: f64, c: f64) -> Option<f64> {
     let acc = |x: f64, v: f64| if x <= 0.0 { 1.0 } else { 1.0 - (x.powf(1.5) + c * 1.5f64.sqrt() * x.powf(0.25) * v).max(0.0) };
     let (mut x, mut v, h) = (0.0f64, u, 2e-4);
     for _ in 0..2_000_000 {
-        let (k1x, k1v) = (v, acc(x, v));
-        let (k2x, k2v) = (v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
-        let (k3x, k3v) = (v + 0.5 * h * k2v, acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
-        let (k4x, k4v) = (v + h * k3v, acc(x + h * k3x, v + h * k3v));
-        x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-        v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        (x, v) = rk4(x, v, h, &acc);
         if x <= 0.0 {
             return Some(-v);
         }
