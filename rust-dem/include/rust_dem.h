@@ -16,7 +16,7 @@
 #include <stdint.h>
 
 // Version of this ABI; a caller built against another header refuses to run.
-#define RDEM_ABI_VERSION 2
+#define RDEM_ABI_VERSION 3
 
 // Status of a call.
 typedef enum RdemStatus {
@@ -93,6 +93,42 @@ typedef struct RdemFluid {
   // Kinematic viscosity [m^2/s].
   double nu;
 } RdemFluid;
+
+// What the solver measured on the fluid at the end of a CFD step.
+typedef struct RdemFlowSample {
+  // Simulated time [s].
+  double time;
+  // Mean flow velocity: fluid flow rate / area of the monitor patch [m/s].
+  double mean_velocity;
+  // Fluid volumetric flow rate [m^3/s].
+  double flow_rate;
+  // Area-averaged pressure drop between the monitor's two patches [Pa].
+  double pressure_drop;
+} RdemFlowSample;
+
+// What the plug monitor concluded from a sample.
+typedef struct RdemMonitorReport {
+  // 1 when constant/demProperties has a `monitor` dictionary.
+  int32_t enabled;
+  // 1 once the pipe is blocked.
+  int32_t blocked;
+  // 1 at the sample where blockage was first detected.
+  int32_t newly_blocked;
+  // 1 when the run should end now (blocked and `stopWhenBlocked`).
+  int32_t stop;
+  // Blockage time from the start of injection [s] (negative: not blocked).
+  double blockage_time;
+  // Mean velocity before injection [m/s] (0 until known).
+  double reference_velocity;
+  // Mean velocity averaged over the monitor's window [m/s].
+  double smoothed_velocity;
+  // Start of injection [s] (infinite without injection).
+  double injection_start;
+  // Particles deposited (slow and touching a wall or a particle).
+  uint64_t deposited;
+  // Wall-clock seconds between progress reports (from the settings).
+  double progress_interval;
+} RdemMonitorReport;
 
 // Coupling fields filled by [`rdem_world_exchange`] (arrays owned by the caller).
 typedef struct RdemExchange {
@@ -207,6 +243,17 @@ enum RdemStatus rdem_world_set_time(struct RdemWorld *world, double time);
 enum RdemStatus rdem_world_evolve(struct RdemWorld *world,
                                   const struct RdemFluid *fluid,
                                   double dt);
+
+// Hand the plug monitor the fluid figures of the step just finished; it
+// appends a line to `postProcessing/plugMonitor/<start>/plugMonitor.dat`
+// and fills `out`. Without a `monitor` dictionary `out.enabled` is 0 and
+// nothing is written.
+//
+// # Safety
+// `sample` and `out` must be valid pointers.
+enum RdemStatus rdem_world_monitor(struct RdemWorld *world,
+                                   const struct RdemFlowSample *sample,
+                                   struct RdemMonitorReport *out);
 
 // Fill the coupling fields of the last step.
 //

@@ -7,12 +7,13 @@
 use crate::Vec3;
 use crate::dict::Dict;
 use crate::error::{DemError, Result};
+pub use crate::monitor::MonitorProps;
 use std::path::{Path, PathBuf};
 
 /// Top-level keywords of demProperties. `coupling` is shared with the solver.
 const TOP_KEYS: &[&str] = &[
     "FoamFile", "particles", "walls", "contact", "timeStep", "periodic", "injection", "coupling",
-    "output", "threads", "fluidViscosity", "neighbourList", "initialParticles",
+    "output", "threads", "fluidViscosity", "neighbourList", "initialParticles", "monitor",
 ];
 
 /// Mechanical properties of the (monodisperse) particles.
@@ -310,6 +311,43 @@ pub struct Settings {
     /// Verlet skin [m]: neighbour lists hold pairs closer than the contact
     /// distance plus this, rebuilt when a particle has moved half of it.
     pub skin: f64,
+    /// Plug monitor (mean velocity, deposits, blockage time), if set.
+    pub monitor: Option<MonitorProps>,
+}
+
+/// The `monitor` dictionary. The solver reads `pressurePatches` and
+/// `calibration` itself; they are checked here so that `rust-dem check`
+/// catches their mistakes too.
+fn monitor_props(d: &Dict) -> Result<MonitorProps> {
+    d.check_keys(&["patch", "pressurePatches", "blockedFraction", "window", "stopWhenBlocked", "depositSpeed", "progressInterval", "calibration"])?;
+    let def = MonitorProps::default();
+    if d.contains("pressurePatches") {
+        let w = d.words("pressurePatches")?;
+        if w.len() != 2 {
+            return Err(DemError::Input(format!(
+                "{}, dictionary 'monitor': 'pressurePatches' needs two patch names (upstream downstream), got {}",
+                d.source(),
+                w.len()
+            )));
+        }
+    }
+    if let Some(c) = d.sub_dict_opt("calibration") {
+        c.check_keys(&["meanVelocity", "interval", "relaxation", "until"])?;
+        positive(c, "meanVelocity", c.scalar("meanVelocity")?)?;
+        positive(c, "interval", c.scalar_or("interval", 0.05)?)?;
+        in_range(c, "relaxation", c.scalar_or("relaxation", 0.5)?, 1e-3, 1.0, "(0, 1]")?;
+        if c.contains("until") {
+            c.scalar("until")?;
+        }
+    }
+    Ok(MonitorProps {
+        patch: d.word_or("patch", &def.patch)?,
+        blocked_fraction: in_range(d, "blockedFraction", d.scalar_or("blockedFraction", def.blocked_fraction)?, 1e-6, 0.999, "(0, 1)")?,
+        window: positive(d, "window", d.scalar_or("window", def.window)?)?,
+        stop_when_blocked: d.switch_or("stopWhenBlocked", def.stop_when_blocked)?,
+        deposit_speed: positive(d, "depositSpeed", d.scalar_or("depositSpeed", def.deposit_speed)?)?,
+        progress_interval: positive(d, "progressInterval", d.scalar_or("progressInterval", def.progress_interval)?)?,
+    })
 }
 
 fn positive(d: &Dict, key: &str, v: f64) -> Result<f64> {
@@ -665,6 +703,10 @@ impl Settings {
             }
             None => 0.5 * particles.diameter,
         };
+        let monitor = match top.sub_dict_opt("monitor") {
+            Some(d) => Some(monitor_props(d)?),
+            None => None,
+        };
         Ok(Settings {
             source: path.to_path_buf(),
             particles,
@@ -683,6 +725,7 @@ impl Settings {
                 Err(_) => None,
             },
             skin,
+            monitor,
         })
     }
 

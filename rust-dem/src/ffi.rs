@@ -9,6 +9,7 @@
 
 use crate::error::DemError;
 use crate::io::{self, TimeSeries};
+use crate::monitor::{FlowSample, PlugMonitor};
 use crate::mesh::{FoamMesh, Patch};
 use crate::world::{Exchange, World};
 use crate::Vec3;
@@ -18,7 +19,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
 /// Version of this ABI; a caller built against another header refuses to run.
-pub const RDEM_ABI_VERSION: u32 = 2;
+pub const RDEM_ABI_VERSION: u32 = 3;
 
 /// Status of a call.
 #[repr(C)]
@@ -44,6 +45,8 @@ pub enum RdemStatus {
 pub struct RdemWorld {
     world: World,
     series: Option<TimeSeries>,
+    /// Plug monitor (opened at the first sample when `monitor` is set).
+    monitor: Option<PlugMonitor>,
     /// Time the run started from (names the time-series folder, as OpenFOAM's
     /// function objects do).
     start_time: f64,
@@ -165,6 +168,46 @@ pub struct RdemStats {
     pub time_coupling: f64,
     /// Wall time so far in insertion [s].
     pub time_insertion: f64,
+}
+
+/// What the solver measured on the fluid at the end of a CFD step.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RdemFlowSample {
+    /// Simulated time [s].
+    pub time: f64,
+    /// Mean flow velocity: fluid flow rate / area of the monitor patch [m/s].
+    pub mean_velocity: f64,
+    /// Fluid volumetric flow rate [m^3/s].
+    pub flow_rate: f64,
+    /// Area-averaged pressure drop between the monitor's two patches [Pa].
+    pub pressure_drop: f64,
+}
+
+/// What the plug monitor concluded from a sample.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RdemMonitorReport {
+    /// 1 when constant/demProperties has a `monitor` dictionary.
+    pub enabled: i32,
+    /// 1 once the pipe is blocked.
+    pub blocked: i32,
+    /// 1 at the sample where blockage was first detected.
+    pub newly_blocked: i32,
+    /// 1 when the run should end now (blocked and `stopWhenBlocked`).
+    pub stop: i32,
+    /// Blockage time from the start of injection [s] (negative: not blocked).
+    pub blockage_time: f64,
+    /// Mean velocity before injection [m/s] (0 until known).
+    pub reference_velocity: f64,
+    /// Mean velocity averaged over the monitor's window [m/s].
+    pub smoothed_velocity: f64,
+    /// Start of injection [s] (infinite without injection).
+    pub injection_start: f64,
+    /// Particles deposited (slow and touching a wall or a particle).
+    pub deposited: u64,
+    /// Wall-clock seconds between progress reports (from the settings).
+    pub progress_interval: f64,
 }
 
 thread_local! {
@@ -289,7 +332,7 @@ pub unsafe extern "C" fn rdem_world_create(case_dir: *const c_char, out: *mut *m
         // SAFETY: the caller passes a NUL-terminated string or null.
         let dir = unsafe { str_arg(case_dir, "case_dir") }?;
         let world = World::from_case(Path::new(dir))?;
-        let handle = Box::new(RdemWorld { world, series: None, start_time: 0.0 });
+        let handle = Box::new(RdemWorld { world, series: None, monitor: None, start_time: 0.0 });
         // SAFETY: checked non-null above.
         unsafe { *out = Box::into_raw(handle) };
         Ok(())
@@ -444,6 +487,64 @@ pub unsafe extern "C" fn rdem_world_evolve(world: *mut RdemWorld, fluid: *const 
     })
 }
 
+/// Hand the plug monitor the fluid figures of the step just finished; it
+/// appends a line to `postProcessing/plugMonitor/<start>/plugMonitor.dat`
+/// and fills `out`. Without a `monitor` dictionary `out.enabled` is 0 and
+/// nothing is written.
+///
+/// # Safety
+/// `sample` and `out` must be valid pointers.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_monitor(
+    world: *mut RdemWorld,
+    sample: *const RdemFlowSample,
+    out: *mut RdemMonitorReport,
+) -> RdemStatus {
+    guard(|| {
+        // SAFETY: contract of this function.
+        let w = unsafe { world_mut(world) }?;
+        // SAFETY: as above.
+        let s = unsafe { sample.as_ref() }.ok_or_else(|| null("sample"))?;
+        // SAFETY: as above.
+        let o = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
+        *o = RdemMonitorReport::default();
+        let Some(props) = w.world.settings.monitor.clone() else { return Ok(()) };
+        for (v, name) in [(s.mean_velocity, "mean_velocity"), (s.flow_rate, "flow_rate"), (s.pressure_drop, "pressure_drop")] {
+            if !v.is_finite() {
+                return Err(DemError::Input(format!("monitor sample: {name} {v} is not finite at t = {} s", s.time)));
+            }
+        }
+        if w.monitor.is_none() {
+            let t_inj = w.world.settings.injection.as_ref().map_or(f64::INFINITY, |i| i.start_time);
+            let start = format!("{}", w.start_time + 0.0);
+            let mut m = PlugMonitor::open(props.clone(), t_inj, &w.world.case_dir, &start)?;
+            if let Some(saved) = w.world.monitor_state {
+                m.restore(saved);
+            }
+            w.monitor = Some(m);
+        }
+        let deposited = w.world.deposited(props.deposit_speed);
+        let n = w.world.particles.len();
+        let m = w.monitor.as_mut().expect("opened above");
+        let newly = m.sample(FlowSample { time: s.time, mean_velocity: s.mean_velocity, flow_rate: s.flow_rate, pressure_drop: s.pressure_drop }, n, deposited)?;
+        let st = m.state();
+        w.world.monitor_state = Some(st);
+        *o = RdemMonitorReport {
+            enabled: 1,
+            blocked: m.blocked() as i32,
+            newly_blocked: newly as i32,
+            stop: (m.blocked() && props.stop_when_blocked) as i32,
+            blockage_time: st.blockage_time,
+            reference_velocity: st.reference_velocity,
+            smoothed_velocity: st.smoothed_velocity,
+            injection_start: st.injection_start,
+            deposited: deposited as u64,
+            progress_interval: props.progress_interval,
+        };
+        Ok(())
+    })
+}
+
 /// Fill the coupling fields of the last step.
 ///
 /// # Safety
@@ -481,7 +582,11 @@ pub unsafe extern "C" fn rdem_world_write(world: *const RdemWorld, dir: *const c
         let w = unsafe { world.as_ref() }.ok_or_else(|| null("world"))?;
         // SAFETY: NUL-terminated by contract.
         let d = unsafe { str_arg(dir, "dir") }?;
-        io::write_state(&w.world, Path::new(d))
+        io::write_state(&w.world, Path::new(d))?;
+        if let Some(m) = &w.monitor {
+            m.write_summary(w.world.time)?;
+        }
+        Ok(())
     })
 }
 

@@ -24,6 +24,9 @@ struct State {
     list_build: Vec<crate::Vec3>,
     injector: Option<InjectorState>,
     stats: Stats,
+    /// Plug-monitor state (absent in states written without a monitor).
+    #[serde(default)]
+    monitor: Option<crate::monitor::MonitorState>,
 }
 
 const FORMAT: &str = "rust-dem state 2";
@@ -48,6 +51,7 @@ pub fn write_state(world: &World, dir: &Path) -> Result<()> {
         list_build: world.contacts.build_positions().to_vec(),
         injector: world.injector.as_ref().map(|i| i.state.clone()),
         stats: world.stats.clone(),
+        monitor: world.monitor_state,
     };
     let path = dir.join("state.json");
     let tmp = dir.join("state.json.tmp");
@@ -75,6 +79,7 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
     world.contacts.pending = s.history.into_iter().map(|(a, b, v)| ((a, b), v)).collect();
     world.contacts.restore_build = Some(s.list_build);
     world.stats = s.stats;
+    world.monitor_state = s.monitor;
     match (world.injector.as_mut(), s.injector) {
         (Some(inj), Some(st)) => inj.state = st,
         (Some(_), None) => {}

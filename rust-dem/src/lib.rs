@@ -24,6 +24,7 @@ pub mod forces;
 pub mod injection;
 pub mod io;
 pub mod mesh;
+pub mod monitor;
 pub mod neighbour;
 pub mod particles;
 pub mod polymesh;

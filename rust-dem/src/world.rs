@@ -96,6 +96,9 @@ pub struct World {
     /// Map the particle volume to the void fraction after each step (a
     /// DEM-only run with no consumer of the field switches it off).
     pub void_fraction_on: bool,
+    /// Plug-monitor state (reference velocity, blockage), kept in the
+    /// restart state.
+    pub monitor_state: Option<crate::monitor::MonitorState>,
     geometry: Option<Geometry>,
     laws: (ContactLaw, ContactLaw),
     gravity: Vec3,
@@ -171,6 +174,7 @@ impl World {
             injector: None,
             dem_dt,
             void_fraction_on: true,
+            monitor_state: None,
             geometry: None,
             laws,
             gravity,
@@ -777,5 +781,32 @@ impl World {
         (0..geo.mesh.n_cells())
             .map(|c| (self.fluid[c].u * self.sums.beta[c] - self.sums.beta_v[c]) / ns)
             .sum()
+    }
+
+    /// Particles deposited: slower than `speed` [m/s] and touching a wall or
+    /// another particle (at rest on a wall or held in a cluster).
+    pub fn deposited(&self, speed: f64) -> usize {
+        let p = &self.particles;
+        let n = p.len();
+        let nl = &self.contacts;
+        if !nl.valid || nl.walls.len() != n || nl.start.len() != n + 1 {
+            return 0;
+        }
+        let per = match self.geometry.as_ref() {
+            Some(g) => g.per,
+            None => Periodicity { lo: Vec3::zeros(), len: Vec3::repeat(1.0), axes: [false; 3] },
+        };
+        let mut touching: Vec<bool> = (0..n).map(|i| nl.walls[i].iter().any(|w| w.overlap > 0.0)).collect();
+        for i in 0..n {
+            for k in nl.start[i] as usize..nl.start[i + 1] as usize {
+                let j = nl.pj[k] as usize;
+                if per.separation(&p.pos[i], &p.pos[j]).norm() < p.radius[i] + p.radius[j] {
+                    touching[i] = true;
+                    touching[j] = true;
+                }
+            }
+        }
+        let s2 = speed * speed;
+        (0..n).filter(|&i| touching[i] && p.vel[i].norm_squared() < s2).count()
     }
 }
