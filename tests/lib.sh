@@ -36,6 +36,7 @@ short_orifice_case() {
         foamDictionary -entry writePrecision -set 17 system/controlDict >/dev/null
         foamDictionary -entry writeFormat -set binary system/controlDict >/dev/null
         foamDictionary -entry injection.startTime -set "$inj" constant/demProperties >/dev/null
+        foamDictionary -entry injection.solidsFraction -remove constant/demProperties >/dev/null
         foamDictionary -entry injection.rate -set "$rate" constant/demProperties >/dev/null
     )
 }

@@ -96,6 +96,7 @@ void Foam::demCoupling::loadLibrary()
     LOAD(world_write, rdem_world_write);
     LOAD(world_read, rdem_world_read);
     LOAD(world_stats, rdem_world_stats);
+    LOAD(world_monitor, rdem_world_monitor);
 
     #undef LOAD
 
@@ -464,6 +465,22 @@ void Foam::demCoupling::laminarSwitch
         Info<< "Laminar switch: bulk Re " << Re_ << " < " << ReCrit_
             << ": turbulent viscosity set to zero" << endl;
     }
+}
+
+
+RdemMonitorReport Foam::demCoupling::monitor(const RdemFlowSample& sample)
+{
+    RdemMonitorReport r;
+    check(lib_.world_monitor(world_, &sample, &r), "rdem_world_monitor");
+    return r;
+}
+
+
+RdemStats Foam::demCoupling::stats() const
+{
+    RdemStats s;
+    check(lib_.world_stats(world_, &s), "rdem_world_stats");
+    return s;
 }
 
 

@@ -69,6 +69,7 @@ class demCoupling
             decltype(&rdem_world_write) world_write = nullptr;
             decltype(&rdem_world_read) world_read = nullptr;
             decltype(&rdem_world_stats) world_stats = nullptr;
+            decltype(&rdem_world_monitor) world_monitor = nullptr;
         };
 
         const fvMesh& mesh_;
@@ -156,6 +157,16 @@ public:
 
         //- Write the DEM state at OpenFOAM's write times
         void write() const;
+
+        //- Hand the plug monitor of the DEM the fluid figures of this step
+        //  (plugMonitor measures them)
+        RdemMonitorReport monitor(const RdemFlowSample& sample);
+
+        //- Figures of the last DEM step
+        RdemStats stats() const;
+
+        //- The settings file, constant/demProperties
+        const IOdictionary& properties() const { return properties_; }
 
         //- Access
         volScalarField& voidfraction() { return voidfraction_; }

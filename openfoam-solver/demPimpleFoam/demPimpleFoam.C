@@ -29,6 +29,7 @@ Description
 #include "PhaseIncompressibleTurbulenceModel.H"
 #include "pimpleControl.H"
 #include "demCoupling.H"
+#include "plugMonitor.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -52,6 +53,8 @@ int main(int argc, char *argv[])
     #include "initContinuityErrs.H"
 
     turbulence->validate();
+
+    plugMonitor monitor(mesh, dem, p);
 
     // validate() recomputes nut from k and epsilon: apply the laminar switch
     // again so that a restarted run continues exactly as it stopped.
@@ -90,8 +93,17 @@ int main(int argc, char *argv[])
             }
         }
 
-        dem.write();
-        runTime.write();
+        // Mean velocity, pressure drop, deposits, blockage (postProcessing/plugMonitor)
+        if (monitor.update(alphaPhi, p, rho))
+        {
+            runTime.writeAndEnd();
+            dem.write();
+        }
+        else
+        {
+            dem.write();
+            runTime.write();
+        }
 
         runTime.printExecutionTime(Info);
     }

@@ -47,6 +47,9 @@ pub struct RdemWorld {
     series: Option<TimeSeries>,
     /// Plug monitor (opened at the first sample when `monitor` is set).
     monitor: Option<PlugMonitor>,
+    /// Deposited particles at `deposit_time` (counted every few CFD steps).
+    deposited: usize,
+    deposit_time: f64,
     /// Time the run started from (names the time-series folder, as OpenFOAM's
     /// function objects do).
     start_time: f64,
@@ -332,7 +335,7 @@ pub unsafe extern "C" fn rdem_world_create(case_dir: *const c_char, out: *mut *m
         // SAFETY: the caller passes a NUL-terminated string or null.
         let dir = unsafe { str_arg(case_dir, "case_dir") }?;
         let world = World::from_case(Path::new(dir))?;
-        let handle = Box::new(RdemWorld { world, series: None, monitor: None, start_time: 0.0 });
+        let handle = Box::new(RdemWorld { world, series: None, monitor: None, deposited: 0, deposit_time: f64::NEG_INFINITY, start_time: 0.0 });
         // SAFETY: checked non-null above.
         unsafe { *out = Box::into_raw(handle) };
         Ok(())
@@ -523,7 +526,12 @@ pub unsafe extern "C" fn rdem_world_monitor(
             }
             w.monitor = Some(m);
         }
-        let deposited = w.world.deposited(props.deposit_speed);
+        // Deposits change slowly: counted every 5 ms of simulated time.
+        if s.time - w.deposit_time >= 0.005 {
+            w.deposited = w.world.deposited(props.deposit_speed);
+            w.deposit_time = s.time;
+        }
+        let deposited = w.deposited;
         let n = w.world.particles.len();
         let m = w.monitor.as_mut().expect("opened above");
         let newly = m.sample(FlowSample { time: s.time, mean_velocity: s.mean_velocity, flow_rate: s.flow_rate, pressure_drop: s.pressure_drop }, n, deposited)?;

@@ -784,29 +784,33 @@ impl World {
     }
 
     /// Particles deposited: slower than `speed` [m/s] and touching a wall or
-    /// another particle (at rest on a wall or held in a cluster).
+    /// another particle (at rest on a wall or held in a cluster). Costs a
+    /// cell-list pass over all particles: call it once per CFD step at most.
     pub fn deposited(&self, speed: f64) -> usize {
         let p = &self.particles;
         let n = p.len();
-        let nl = &self.contacts;
-        if !nl.valid || nl.walls.len() != n || nl.start.len() != n + 1 {
+        let Some(geo) = self.geometry.as_ref() else { return 0 };
+        let s2 = speed * speed;
+        let slow: Vec<bool> = (0..n).map(|i| p.vel[i].norm_squared() < s2).collect();
+        if !slow.iter().any(|&s| s) {
             return 0;
         }
-        let per = match self.geometry.as_ref() {
-            Some(g) => g.per,
-            None => Periodicity { lo: Vec3::zeros(), len: Vec3::repeat(1.0), axes: [false; 3] },
-        };
-        let mut touching: Vec<bool> = (0..n).map(|i| nl.walls[i].iter().any(|w| w.overlap > 0.0)).collect();
-        for i in 0..n {
-            for k in nl.start[i] as usize..nl.start[i + 1] as usize {
-                let j = nl.pj[k] as usize;
-                if per.separation(&p.pos[i], &p.pos[j]).norm() < p.radius[i] + p.radius[j] {
-                    touching[i] = true;
-                    touching[j] = true;
-                }
+        let mut touching: Vec<bool> = (0..n)
+            .map(|i| {
+                slow[i]
+                    && geo.walls.candidates(&p.pos[i]).iter().any(|&k| (p.pos[i] - geo.walls.triangles[k].closest_point(&p.pos[i])).norm() < p.radius[i])
+            })
+            .collect();
+        let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
+        let mut pairs = Vec::new();
+        crate::neighbour::CellList::default().pairs(&p.pos, 2.0 * r_max, &geo.per, &mut pairs);
+        for &(i, j) in &pairs {
+            let (i, j) = (i as usize, j as usize);
+            if (slow[i] || slow[j]) && geo.per.separation(&p.pos[i], &p.pos[j]).norm() < p.radius[i] + p.radius[j] {
+                touching[i] = true;
+                touching[j] = true;
             }
         }
-        let s2 = speed * speed;
-        (0..n).filter(|&i| touching[i] && p.vel[i].norm_squared() < s2).count()
+        (0..n).filter(|&i| touching[i] && slow[i]).count()
     }
 }
