@@ -206,7 +206,8 @@ const char *rdem_last_error(void);
 // `case_dir` must be a NUL-terminated string and `out` a valid pointer.
 enum RdemStatus rdem_world_create(const char *case_dir, struct RdemWorld **out);
 
-// Release a world (null is ignored).
+// Release a world (null is ignored); the plug monitor, if any, writes its
+// summary first.
 //
 // # Safety
 // `world` must come from [`rdem_world_create`] and not be used afterwards.

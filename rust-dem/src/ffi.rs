@@ -342,15 +342,25 @@ pub unsafe extern "C" fn rdem_world_create(case_dir: *const c_char, out: *mut *m
     })
 }
 
-/// Release a world (null is ignored).
+/// Release a world (null is ignored); the plug monitor, if any, writes its
+/// summary first.
 ///
 /// # Safety
 /// `world` must come from [`rdem_world_create`] and not be used afterwards.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn rdem_world_destroy(world: *mut RdemWorld) {
     if !world.is_null() {
-        // SAFETY: created by Box::into_raw in rdem_world_create, released once.
-        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(world) })));
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            // SAFETY: created by Box::into_raw in rdem_world_create, released once.
+            let w = unsafe { Box::from_raw(world) };
+            // The summary of the plug monitor as the run ends.
+            if let Some(m) = &w.monitor {
+                if let Err(e) = m.write_summary(w.world.time) {
+                    eprintln!("rust-dem: {e}");
+                }
+            }
+            drop(w)
+        }));
     }
 }
 
