@@ -5,6 +5,12 @@
 //!                             DEM-only run on the case's mesh (constant/polyMesh),
 //!                             in a quiescent fluid (constant/transportProperties)
 //!     rust-dem mesh CASE      summary of the mesh as the DEM reads it
+//!     rust-dem impact CASE [--speed V] [--pair]
+//!                             one normal impact with the case's particle, wall
+//!                             and contact settings and its DEM step, in vacuum:
+//!                             prints the restitution, contact time, overlap
+//!                             and cost as one JSON line (the unit scene of the
+//!                             speed-accuracy trade study)
 //!     rust-dem version        print the library and ABI versions
 //!
 //! `run` takes its times from system/controlDict (startTime, endTime, deltaT
@@ -22,7 +28,7 @@ use std::time::Instant;
 
 fn usage() -> ExitCode {
     eprintln!(
-        "usage: rust-dem check CASE\n       rust-dem run CASE [--end T] [--step DT] [--write W] [--threads N]\n       rust-dem version"
+        "usage: rust-dem check CASE\n       rust-dem run CASE [--end T] [--step DT] [--write W] [--threads N]\n       rust-dem mesh CASE\n       rust-dem impact CASE [--speed V] [--pair]\n       rust-dem version"
     );
     ExitCode::from(2)
 }
@@ -168,6 +174,115 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
     Ok(())
 }
 
+/// One normal impact at `speed` on a glass floor (or, with `pair`, of two
+/// particles head-on at that relative speed) with the settings of `case`,
+/// no gravity and no fluid. The impact is over when the particles separate;
+/// a particle still in contact and at rest after 100 Hertz contact times is
+/// captured (cohesion) and its restitution is 0.
+fn impact(case: &Path, speed: f64, pair: bool) -> Result<()> {
+    use rust_dem::Vec3;
+    use rust_dem::mesh::FoamMesh;
+    let mut s = rust_dem::config::Settings::read_case(case)?;
+    s.injection = None;
+    s.initial_particles = None;
+    s.monitor = None;
+    s.periodic = [false; 3];
+    s.threads = 1;
+    s.output.vtk = false;
+    s.coupling.forces.drag = false;
+    s.coupling.forces.pressure_gradient = false;
+    s.coupling.forces.lift = false;
+    s.walls.patches = None;
+    s.walls.stl.clear();
+    s.coupling.outlet_patches.clear();
+    let r = s.particles.radius();
+    let l = 40.0 * r;
+    let mesh = FoamMesh::block(Vec3::zeros(), Vec3::repeat(l), [1, 1, 1], ["empty", "empty", "empty", "empty", "wall", "empty"]);
+    let mut w = World::new(s, Vec3::zeros(), case)?;
+    w.set_mesh(mesh)?;
+    w.void_fraction_on = false;
+    let dt = w.dem_dt;
+    // Start (2 + 0.37) steps of travel away, so that the contact starts
+    // inside a step, not on its boundary.
+    let gap0 = 2.37 * speed * dt;
+    // The floor sits on the boundary between the two triangles of its face
+    // only at x = y: aim away from it.
+    let (x, y) = (0.3 * l, 0.7 * l);
+    let (a, b) = if pair {
+        let z = 0.5 * l;
+        let a = w.add_particle(Vec3::new(x - r - 0.5 * gap0, y, z), Vec3::x() * (0.5 * speed))?;
+        let b = w.add_particle(Vec3::new(x + r + 0.5 * gap0, y, z), -Vec3::x() * (0.5 * speed))?;
+        (a, Some(b))
+    } else {
+        (w.add_particle(Vec3::new(x, y, r + gap0), -Vec3::z() * speed)?, None)
+    };
+    let idx = |w: &World, id: u64| w.particles.id.iter().position(|&i| i == id).expect("particle");
+    let gap = |w: &World| match b {
+        Some(b) => (w.particles.pos[idx(w, b)] - w.particles.pos[idx(w, a)]).norm() - 2.0 * r,
+        None => w.particles.pos[idx(w, a)].z - r,
+    };
+    let normal_speed = |w: &World| match b {
+        Some(b) => (w.particles.vel[idx(w, b)] - w.particles.vel[idx(w, a)]).x,
+        None => w.particles.vel[idx(w, a)].z,
+    };
+    // Hertz contact time at this speed (pair or wall), for the time limit.
+    let p = &w.settings.particles;
+    let e_p = p.youngs_modulus / (1.0 - p.poissons_ratio.powi(2));
+    let (m_eff, r_eff, e_star) = if pair {
+        (0.5 * p.mass(), 0.5 * r, 0.5 * e_p)
+    } else {
+        let e_w = w.settings.walls.youngs_modulus / (1.0 - w.settings.walls.poissons_ratio.powi(2));
+        (p.mass(), r, 1.0 / (1.0 / e_p + 1.0 / e_w))
+    };
+    let t_hertz = 2.8683 * (m_eff * m_eff / (r_eff * e_star * e_star * speed)).powf(0.2);
+
+    let clock = Instant::now();
+    let (mut t, mut t0, mut t1) = (0.0, None::<f64>, None::<f64>);
+    let (mut g_prev, mut max_overlap, mut steps) = (gap(&w), 0.0f64, 0u64);
+    let mut captured = false;
+    while t1.is_none() {
+        w.evolve(dt)?;
+        steps += 1;
+        let g = gap(&w);
+        max_overlap = max_overlap.max(-g);
+        if t0.is_none() && g < 0.0 {
+            t0 = Some(t + dt * g_prev / (g_prev - g));
+        } else if t0.is_some() && g >= 0.0 {
+            t1 = Some(t + dt * g_prev / (g_prev - g));
+        }
+        g_prev = g;
+        t += dt;
+        if t0.is_some_and(|t0| t - t0 > 100.0 * t_hertz) {
+            captured = true;
+            break;
+        }
+        if t0.is_none() && t > 1000.0 * t_hertz + 10.0 * gap0 / speed {
+            return Err(DemError::State(format!("no contact after {t} s: the particle never reached its target")));
+        }
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    let e = if captured { 0.0 } else { normal_speed(&w).abs() / speed };
+    let json = serde_json::json!({
+        "scene": if pair { "pair" } else { "wall" },
+        "speed": speed,
+        "youngsModulus": w.settings.particles.youngs_modulus,
+        "demStep": dt,
+        "rayleighTime": w.settings.particles.rayleigh_time(),
+        "hertzContactTime": t_hertz,
+        "stepsPerContact": t_hertz / dt,
+        "restitutionSet": w.settings.contact.restitution,
+        "restitution": e,
+        "captured": captured,
+        "contactTime": match (t0, t1) { (Some(a), Some(b)) => b - a, _ => f64::NAN },
+        "maxOverlapRatio": max_overlap / r,
+        "steps": steps,
+        "stepsPerSimulatedSecond": 1.0 / dt,
+        "wall": wall,
+    });
+    println!("{json}");
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
@@ -225,6 +340,37 @@ fn main() -> ExitCode {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("rust-dem run: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Some("impact") if args.len() >= 2 => {
+            let (mut speed, mut pair) = (0.39, false);
+            let mut i = 2;
+            while i < args.len() {
+                match args[i].as_str() {
+                    "--pair" => pair = true,
+                    "--speed" => match args.get(i + 1).and_then(|v| v.parse::<f64>().ok()).filter(|v| *v > 0.0 && v.is_finite()) {
+                        Some(v) => {
+                            speed = v;
+                            i += 1;
+                        }
+                        None => {
+                            eprintln!("rust-dem impact: --speed needs a positive speed in m/s");
+                            return usage();
+                        }
+                    },
+                    other => {
+                        eprintln!("rust-dem impact: unknown option '{other}'; allowed: --speed V, --pair");
+                        return usage();
+                    }
+                }
+                i += 1;
+            }
+            match impact(Path::new(&args[1]), speed, pair) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("rust-dem impact: {e}");
                     ExitCode::FAILURE
                 }
             }
