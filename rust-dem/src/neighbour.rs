@@ -352,7 +352,13 @@ impl NeighbourList {
     /// Sort the particles spatially and rebuild the lists; histories follow
     /// their contacts by particle id.
     pub fn rebuild(&mut self, p: &mut Particles, walls: &Walls, skin: f64, per: &Periodicity) {
-        let known = if self.valid { self.active(p) } else { std::mem::take(&mut self.pending) };
+        // Histories follow their contacts. While no particle was added or
+        // removed since the last build (the usual case: a rebuild because
+        // particles moved), each new pair is looked up in the old lists
+        // through the permutation of the spatial sort, with no hashing;
+        // otherwise by particle ids from `pending`, kept by `invalidate`.
+        let reuse = self.valid && self.x_build.len() == p.len();
+        let known = if reuse { HashMap::default() } else { std::mem::take(&mut self.pending) };
         self.pending.clear();
         let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
         let cutoff = 2.0 * r_max + skin;
@@ -362,6 +368,12 @@ impl NeighbourList {
         };
         let order = spatial_order(&build_pos, cutoff);
         p.permute(&order);
+        let old = reuse.then(|| OldLists {
+            start: std::mem::take(&mut self.start),
+            pj: std::mem::take(&mut self.pj),
+            hist: std::mem::take(&mut self.hist),
+            walls: std::mem::take(&mut self.walls),
+        });
         build_pos = order.iter().map(|&i| build_pos[i as usize]).collect();
         let n = p.len();
 
@@ -413,10 +425,13 @@ impl NeighbourList {
         self.hist = self
             .scratch
             .par_iter()
-            .map(|&(i, j)| {
-                let (a, b) = (id[i as usize], id[j as usize]);
-                let h = if a < b { known.get(&(a, b)).copied() } else { known.get(&(b, a)).map(|h| h.mirrored()) };
-                h.unwrap_or_default()
+            .map(|&(i, j)| match &old {
+                Some(o) => o.pair(order[i as usize], order[j as usize]),
+                None => {
+                    let (a, b) = (id[i as usize], id[j as usize]);
+                    let h = if a < b { known.get(&(a, b)).copied() } else { known.get(&(b, a)).map(|h| h.mirrored()) };
+                    h.unwrap_or_default()
+                }
             })
             .collect();
         for i in 0..n {
@@ -441,7 +456,10 @@ impl NeighbourList {
                 let mut slots = Vec::new();
                 for &t in walls.candidates(&x) {
                     if (x - walls.triangles[t].closest_point(&x)).norm_squared() < reach * reach {
-                        let hist = known.get(&(id[i], WALL | t as u64)).copied().unwrap_or_default();
+                        let hist = match &old {
+                            Some(o) => o.wall(order[i], t as u32),
+                            None => known.get(&(id[i], WALL | t as u64)).copied().unwrap_or_default(),
+                        };
                         slots.push(WallSlot { tri: t as u32, hist, closest: Vec3::zeros(), overlap: 0.0, interior: false });
                     }
                 }
@@ -451,6 +469,36 @@ impl NeighbourList {
         self.x_build = build_pos;
         self.valid = true;
         self.builds += 1;
+    }
+}
+
+/// The lists of the previous build, indexed by the particle order of that
+/// build.
+struct OldLists {
+    start: Vec<u32>,
+    pj: Vec<u32>,
+    hist: Vec<History>,
+    walls: Vec<Vec<WallSlot>>,
+}
+
+impl OldLists {
+    /// History of the contact of old particles `a` and `b`, oriented from `a`
+    /// to `b`; the default when they were not in contact.
+    fn pair(&self, a: u32, b: u32) -> History {
+        let (row, col) = if a < b { (a, b) } else { (b, a) };
+        let (s, e) = (self.start[row as usize] as usize, self.start[row as usize + 1] as usize);
+        match self.pj[s..e].binary_search(&col) {
+            Ok(k) if self.hist[s + k].damping >= 0.0 => {
+                let h = self.hist[s + k];
+                if a < b { h } else { h.mirrored() }
+            }
+            _ => History::default(),
+        }
+    }
+
+    /// History of old particle `a` with wall triangle `tri`.
+    fn wall(&self, a: u32, tri: u32) -> History {
+        self.walls[a as usize].iter().find(|w| w.tri == tri && w.hist.damping >= 0.0).map_or_else(History::default, |w| w.hist)
     }
 }
 
