@@ -276,6 +276,36 @@ pub struct CouplingProps {
 pub struct OutputProps {
     /// Write the particles as legacy VTK (`<time>/dem/particles.vtk`).
     pub vtk: bool,
+    /// Name of the OpenFOAM Lagrangian cloud the particles are written as
+    /// (`<time>/lagrangian/<name>/`, see [`crate::cloud`]); `None` when off.
+    pub cloud: Option<String>,
+}
+
+impl OutputProps {
+    /// The cloud name used when `cloudName` is not given.
+    pub const DEFAULT_CLOUD_NAME: &'static str = "demCloud";
+
+    /// Read `output { vtk on; cloud on; cloudName demCloud; }`; every entry
+    /// is optional and both outputs are on by default.
+    fn from_dict(d: Option<&Dict>) -> Result<OutputProps> {
+        let Some(d) = d else {
+            return Ok(OutputProps { vtk: true, cloud: Some(Self::DEFAULT_CLOUD_NAME.into()) });
+        };
+        d.check_keys(&["vtk", "cloud", "cloudName"])?;
+        let name = d.word_or("cloudName", Self::DEFAULT_CLOUD_NAME)?;
+        if let Err(why) = crate::cloud::check_name(&name) {
+            return Err(DemError::Input(format!(
+                "{}, dictionary '{}': 'cloudName {}' is not a valid cloud name: {}. It becomes the folder \
+                 <time>/lagrangian/<cloudName>, e.g. 'cloudName {};'",
+                d.source(),
+                d.scope(),
+                name,
+                why,
+                Self::DEFAULT_CLOUD_NAME
+            )));
+        }
+        Ok(OutputProps { vtk: d.switch_or("vtk", true)?, cloud: d.switch_or("cloud", true)?.then_some(name) })
+    }
 }
 
 /// All settings of one DEM world.
@@ -646,13 +676,7 @@ impl Settings {
             },
         };
 
-        let output = match top.sub_dict_opt("output") {
-            Some(d) => {
-                d.check_keys(&["vtk"])?;
-                OutputProps { vtk: d.switch_or("vtk", true)? }
-            }
-            None => OutputProps { vtk: true },
-        };
+        let output = OutputProps::from_dict(top.sub_dict_opt("output"))?;
         let threads = top.label_or("threads", 0)?;
         if threads < 0 {
             return Err(DemError::Input(format!("{}: 'threads {}' must be 0 (automatic) or positive", top.source(), threads)));
@@ -782,6 +806,24 @@ mod tests {
         assert!(both.to_string().contains("exactly one of 'patch'"), "{both}");
         let neither = parse(&format!("{GOOD} injection {{ patch inlet; }}")).unwrap_err();
         assert!(neither.to_string().contains("'rate'") && neither.to_string().contains("'solidsFraction'"), "{neither}");
+    }
+
+    #[test]
+    fn output_writes_vtk_and_the_cloud_by_default_and_checks_the_cloud_name() {
+        let s = parse(GOOD).unwrap();
+        assert!(s.output.vtk);
+        assert_eq!(s.output.cloud.as_deref(), Some("demCloud"));
+        let s = parse(&format!("{GOOD} output {{ vtk off; cloudName ice; }}")).unwrap();
+        assert!(!s.output.vtk);
+        assert_eq!(s.output.cloud.as_deref(), Some("ice"));
+        assert!(parse(&format!("{GOOD} output {{ cloud off; }}")).unwrap().output.cloud.is_none());
+
+        let e = parse(&format!("{GOOD} output {{ cloudNme ice; }}")).unwrap_err().to_string();
+        assert!(e.contains("constant/demProperties") && e.contains("did you mean 'cloudName'?"), "{e}");
+        let e = parse(&format!("{GOOD} output {{ cloud maybe; }}")).unwrap_err().to_string();
+        assert!(e.contains("cloud") && e.contains("maybe"), "{e}");
+        let e = parse(&format!("{GOOD} output {{ cloudName a/b; }}")).unwrap_err().to_string();
+        assert!(e.contains("dictionary 'output'") && e.contains("'cloudName a/b'") && e.contains("'/'"), "{e}");
     }
 
     #[test]

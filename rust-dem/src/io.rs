@@ -57,6 +57,9 @@ pub fn write_state(world: &World, dir: &Path) -> Result<()> {
     if world.settings.output.vtk {
         write_vtk(&world.particles, &dir.join("particles.vtk"))?;
     }
+    if let Some(name) = &world.settings.output.cloud {
+        crate::cloud::write_cloud(&world.particles, crate::cloud::time_dir_of(dir), name)?;
+    }
     Ok(())
 }
 
@@ -85,19 +88,22 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
 }
 
 /// The particles as a legacy-VTK point cloud (ParaView and meshio read it):
-/// points, `id`, `diameter`, `velocity`, `omega`.
+/// points, `id`, `diameter`, `velocity`, `omega`. An unstructured grid of
+/// vertex cells (VTK cell type 1), since meshio 5 reads no legacy POLYDATA.
 pub fn write_vtk(p: &Particles, path: &Path) -> Result<()> {
     let n = p.len();
     let mut s = String::with_capacity(64 * n + 256);
-    s.push_str("# vtk DataFile Version 3.0\nrust-dem particles\nASCII\nDATASET POLYDATA\n");
+    s.push_str("# vtk DataFile Version 3.0\nrust-dem particles\nASCII\nDATASET UNSTRUCTURED_GRID\n");
     let _ = writeln!(s, "POINTS {n} double");
     for x in &p.pos {
         let _ = writeln!(s, "{:e} {:e} {:e}", x.x, x.y, x.z);
     }
-    let _ = writeln!(s, "VERTICES {n} {}", 2 * n);
+    let _ = writeln!(s, "CELLS {n} {}", 2 * n);
     for i in 0..n {
         let _ = writeln!(s, "1 {i}");
     }
+    let _ = writeln!(s, "CELL_TYPES {n}");
+    s.push_str(&"1\n".repeat(n));
     let _ = writeln!(s, "POINT_DATA {n}");
     s.push_str("SCALARS id double 1\nLOOKUP_TABLE default\n");
     for id in &p.id {

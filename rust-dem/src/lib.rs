@@ -13,6 +13,7 @@
 //!
 //! Units are SI throughout: m, s, kg, N, Pa.
 
+pub mod cloud;
 pub mod config;
 pub mod contact;
 pub mod coupling;
