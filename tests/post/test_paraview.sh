@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# What ParaView's OpenFOAM reader (paraFoam, `paraview case.foam`) shows of a
+# short coupled run: the coupling fields on the mesh and the particles as the
+# Lagrangian cloud, entry by entry against the DEM state; OpenFOAM v1912's own
+# foamToVTK reads the same cloud. Headless: pvpython only reads, no X needed.
+. "$(dirname "$0")/../lib.sh"
+scratch
+
+if ! command -v pvpython >/dev/null 2>&1; then
+    not_ok "pvpython found" "install python3-paraview (./Allwmake's package step does)"
+    finish
+fi
+
+# 0.02 s: injection from 0.002 s at 5e4 /s gives ~400 particles near the inlet.
+case=$SCRATCH/orifice
+short_orifice_case "$case" 0.02 0.01 0.002 50000
+if run_in "$case" blockMesh && run_in "$case" demPimpleFoam; then
+    ok "coupled run of orificePlug2D to t = 0.02 s"
+else
+    not_ok "coupled run of orificePlug2D to t = 0.02 s" "$(tail -20 "$case"/log.* 2>/dev/null)"
+    finish
+fi
+
+# Expected figures, each from a source other than the cloud writer.
+n_cells=$(grep -a -o 'nCells:[0-9]*' "$case/constant/polyMesh/owner" | cut -d: -f2)
+n_dem=$(awk '!/^#/ {n = $2} END {print n}' "$case/postProcessing/dem/0/dem.dat")
+d=$(foamDictionary -entry particles.diameter -value "$case/constant/demProperties")
+[ "${n_dem:-0}" -gt 0 ] && ok "DEM time series has $n_dem particles at t = 0.02 s" ||
+    not_ok "DEM time series has particles at t = 0.02 s" "$(tail -2 "$case/postProcessing/dem/0/dem.dat")"
+
+# check_paraview.py CASE TIME CLOUD NCELLS NPARTICLES DIAMETER
+check() {
+    pvpython "$TESTS_DIR/post/check_paraview.py" "$1" 0.02 demCloud "$n_cells" "$n_dem" "$d" \
+        2> "$SCRATCH/pvpython.err"
+}
+out=$(check "$case")
+rc=$?
+echo "$out"
+if [ "$rc" -ne 0 ]; then
+    FAILED=1
+    grep -q '^not ok' <<< "$out" ||
+        not_ok "pvpython check_paraview.py ran" "$(tail -15 "$SCRATCH/pvpython.err")"
+fi
+
+# OpenFOAM v1912 reads the cloud too (positions geometry, located from the cells).
+if run_in "$case" foamToVTK -time 0.02 -ascii -no-internal -no-boundary; then
+    vtp=$case/VTK/lagrangian/demCloud/demCloud_40.vtp
+    n_of=$(grep -o "NumberOfPoints='[0-9]*'" "$vtp" 2>/dev/null | grep -o '[0-9]*')
+    [ "$n_of" = "$n_dem" ] && ok "OpenFOAM v1912 foamToVTK reads the $n_dem particles of the cloud" ||
+        not_ok "OpenFOAM v1912 foamToVTK reads the particles of the cloud" "foamToVTK: '$n_of', DEM: $n_dem" \
+            "$(grep -A3 -i lagrangian "$case/log.foamToVTK")"
+else
+    not_ok "foamToVTK on the coupled case" "$(tail -15 "$case/log.foamToVTK")"
+fi
+
+# The check can fail: with the cloud switched off it must report no cloud.
+off=$SCRATCH/cloud-off
+short_orifice_case "$off" 0.02 0.01 0.002 50000
+foamDictionary -entry output.cloud -add off "$off/constant/demProperties" >/dev/null
+if run_in "$off" blockMesh && run_in "$off" demPimpleFoam; then
+    out=$(check "$off")
+    if [ $? -ne 0 ] && grep -q '^not ok - reader lists the mesh region lagrangian/demCloud' <<< "$out"; then
+        ok "with 'output { cloud off; }' the check reports the missing cloud"
+    else
+        not_ok "with 'output { cloud off; }' the check reports the missing cloud" "$out"
+    fi
+else
+    not_ok "coupled run with the cloud off" "$(tail -20 "$off"/log.* 2>/dev/null)"
+fi
+finish
