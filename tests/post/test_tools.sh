@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# tools/plotMeanVelocity and tools/renderSnapshots on a short coupled run: the
+# plotted mean velocity is the outlet flow rate over the pipe cross-section,
+# and the snapshot draws the particles where they are, at about their size.
+. "$(dirname "$0")/../lib.sh"
+scratch
+tools=$REPO/tools
+
+case=$SCRATCH/orifice
+short_orifice_case "$case" 0.02 0.01 0.002 50000
+if run_in "$case" blockMesh && run_in "$case" demPimpleFoam; then
+    ok "coupled run of orificePlug2D to t = 0.02 s"
+else
+    not_ok "coupled run of orificePlug2D to t = 0.02 s" "$(tail -20 "$case"/log.* 2>/dev/null)"
+    finish
+fi
+
+# Mean velocity = Q / (0.022 m x 0.0012 m) at the last step, computed here.
+out=$("$tools/plotMeanVelocity" "$case" 2>&1)
+want=$(awk '!/^#/ {q = $2} END {printf "%.4f", q / (0.022 * 0.0012)}' \
+    "$case/postProcessing/flowRateOutlet/0/surfaceFieldValue.dat")
+if [ -s "$case/plots/meanVelocity.png" ] && grep -q "mean velocity at the end $want m/s" <<< "$out"; then
+    ok "plotMeanVelocity plots Q/A (end: $want m/s) into plots/meanVelocity.png"
+else
+    not_ok "plotMeanVelocity plots Q/A (end: $want m/s) into plots/meanVelocity.png" "$out"
+fi
+
+if ! command -v pvpython >/dev/null 2>&1 || ! command -v xvfb-run >/dev/null 2>&1; then
+    not_ok "pvpython and xvfb-run found" "install python3-paraview, xvfb and xauth (./Allwmake does)"
+    finish
+fi
+# The same colour scales for both, so that only the particles differ.
+scales=(--fluid-max 1 --particle-max 1)
+if "$tools/renderSnapshots" "$case" -t 0.02 "${scales[@]}" -o "$SCRATCH/with" > "$SCRATCH/with.log" 2>&1 &&
+   "$tools/renderSnapshots" "$case" -t 0.02 "${scales[@]}" --cloud none -o "$SCRATCH/without" \
+       > "$SCRATCH/without.log" 2>&1; then
+    ok "renderSnapshots renders t = 0.02 s with and without the particles"
+    /usr/bin/python3 "$TESTS_DIR/post/check_snapshot.py" "$SCRATCH/with/snapshot_0.02.png" \
+        "$SCRATCH/without/snapshot_0.02.png" "$case/0.02/dem/state.json" 0 0.2 1800 || FAILED=1
+else
+    not_ok "renderSnapshots renders t = 0.02 s with and without the particles" \
+        "$(grep -v '^ *[0-9]* *0x' "$SCRATCH"/with*.log | tail -15)"
+fi
+finish
