@@ -209,6 +209,7 @@ def main():
         plut.ApplyPreset("Black-Body Radiation", True)
         plut.AutomaticRescaleRangeMode = "Never"
         plut.RescaleTransferFunction(0.0, part_max)
+        parts.LookupTable = plut
 
     def bar(lut, rep, title, x, top):
         b = GetScalarBar(lut, view)
