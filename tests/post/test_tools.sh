@@ -15,15 +15,28 @@ else
     finish
 fi
 
-# Mean velocity = Q / (0.022 m x 0.0012 m) at the last step, computed here.
-out=$("$tools/plotMeanVelocity" "$case" 2>&1)
-want=$(awk '!/^#/ {q = $2} END {printf "%.4f", q / (0.022 * 0.0012)}' \
-    "$case/postProcessing/flowRateOutlet/0/surfaceFieldValue.dat")
+# Mean velocity = Q / (0.022 m x 0.0012 m) at the last step, computed here
+# from the plug monitor's fluid flow rate (column 3), which the plot uses,
+# and, with the monitor's series moved away, from the outlet flow rate of
+# surfaceFieldValue, which the plot falls back to.
+plotted() { "$tools/plotMeanVelocity" "$case" 2>&1; }
+qa() { awk -v c="$2" '!/^#/ {q = $c} END {printf "%.4f", q / (0.022 * 0.0012)}' "$1"; }
+out=$(plotted)
+want=$(qa "$case/postProcessing/plugMonitor/0/plugMonitor.dat" 3)
 if [ -s "$case/plots/meanVelocity.png" ] && grep -q "mean velocity at the end $want m/s" <<< "$out"; then
-    ok "plotMeanVelocity plots Q/A (end: $want m/s) into plots/meanVelocity.png"
+    ok "plotMeanVelocity plots the monitor's Q/A (end: $want m/s) into plots/meanVelocity.png"
 else
-    not_ok "plotMeanVelocity plots Q/A (end: $want m/s) into plots/meanVelocity.png" "$out"
+    not_ok "plotMeanVelocity plots the monitor's Q/A (end: $want m/s) into plots/meanVelocity.png" "$out"
 fi
+mv "$case/postProcessing/plugMonitor" "$case/plugMonitor.away"
+out=$(plotted)
+want=$(qa "$case/postProcessing/flowRateOutlet/0/surfaceFieldValue.dat" 2)
+if grep -q "mean velocity at the end $want m/s" <<< "$out"; then
+    ok "without the monitor, plotMeanVelocity plots the outlet Q/A (end: $want m/s)"
+else
+    not_ok "without the monitor, plotMeanVelocity plots the outlet Q/A (end: $want m/s)" "$out"
+fi
+mv "$case/plugMonitor.away" "$case/postProcessing/plugMonitor"
 
 if ! command -v pvpython >/dev/null 2>&1 || ! command -v xvfb-run >/dev/null 2>&1; then
     not_ok "pvpython and xvfb-run found" "install python3-paraview, xvfb and xauth (./Allwmake does)"

@@ -9,6 +9,9 @@ cp -r "$REPO/tutorials/orificePlug2D" "$case"
 run_in "$case" blockMesh || { not_ok "blockMesh" "$(tail "$case/log.blockMesh")"; finish; }
 foamDictionary -entry injection.startTime -set 0 "$case/constant/demProperties" >/dev/null
 foamDictionary -entry injection.velocity -set "(0.3 0 0)" "$case/constant/demProperties" >/dev/null
+# In a quiescent fluid a solids fraction of the (zero) inflow is nothing: a fixed rate.
+foamDictionary -entry injection.solidsFraction -remove "$case/constant/demProperties" >/dev/null
+foamDictionary -entry injection.rate -set 13000 "$case/constant/demProperties" >/dev/null
 
 # Volume of the slab less the plate: 0.2*0.022*0.0012 - 0.01*(0.022-0.0044)*0.0012
 # = 5.0688e-6 m3; the pyramid decomposition is exact for these hexahedra, so
