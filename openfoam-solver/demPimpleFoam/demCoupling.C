@@ -9,6 +9,7 @@
 #include "OSspecific.H"
 
 #include <dlfcn.h>
+#include <fenv.h>
 #include <unistd.h>
 #include <climits>
 #include <cstdlib>
@@ -32,6 +33,30 @@ Foam::fileName executableDir()
     buf[n] = '\0';
     return Foam::fileName(buf).path();
 }
+
+//- Floating-point traps off while the DEM computes. OpenFOAM traps
+//  invalid operations (FOAM_SIGFPE) and would kill the run inside the
+//  library; rust-dem checks its own results and names the particle whose
+//  state is not finite, which is the message a user needs.
+class fpeGuard
+{
+    int saved_;
+
+public:
+
+    fpeGuard()
+    :
+        saved_(::fegetexcept())
+    {
+        ::fedisableexcept(FE_ALL_EXCEPT);
+    }
+
+    ~fpeGuard()
+    {
+        ::feclearexcept(FE_ALL_EXCEPT);
+        ::feenableexcept(saved_);
+    }
+};
 
 } // End anonymous namespace
 
@@ -176,15 +201,34 @@ void Foam::demCoupling::sendMesh()
 }
 
 
-void Foam::demCoupling::fetchExchange()
+void Foam::demCoupling::fetchExchange(const alphaUpdate update)
 {
+    fpeGuard guard;
+    scalarField alphaDem(mesh_.nCells());
     RdemExchange ex;
-    ex.voidfraction = voidfraction_.primitiveFieldRef().data();
+    ex.voidfraction = alphaDem.data();
     ex.ksl = Ksl_.primitiveFieldRef().data();
     ex.us = reinterpret_cast<double*>(Us_.primitiveFieldRef().data());
     ex.f_explicit = reinterpret_cast<double*>(fExplicit_.primitiveFieldRef().data());
     ex.n_cells = mesh_.nCells();
     check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+
+    scalarField& alpha = voidfraction_.primitiveFieldRef();
+    if (update == alphaUpdate::filter && alphaTime_ > 0)
+    {
+        // Exponential time filter of the void fraction over alphaTime_:
+        // the field is a coarse-grained average in time as well as in
+        // space, so that particles jostling in a packed deposit, or a
+        // satellite point crossing a face, do not jolt d(alpha)/dt and the
+        // pressure. Particle volume is conserved over time: the field
+        // relaxes towards the DEM's with weight dt/(T + dt) per step.
+        const scalar dt = mesh_.time().deltaTValue();
+        alpha += (dt/(alphaTime_ + dt))*(alphaDem - alpha);
+    }
+    else if (update != alphaUpdate::keep)
+    {
+        alpha = alphaDem;
+    }
 
     voidfraction_.correctBoundaryConditions();
     Ksl_.correctBoundaryConditions();
@@ -274,12 +318,20 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
         zeroGradientFvPatchVectorField::typeName
     ),
     ddtVoidfraction_(couplingDict_.getOrDefault<Switch>("ddtVoidfraction", true)),
+    alphaTime_(couplingDict_.getOrDefault<scalar>("voidFractionTimeAveraging", 0)),
     ReCrit_(-1),
     bulkPatch_(),
     bulkDiameter_(0),
     Re_(0),
     demTime_(0)
 {
+    if (alphaTime_ < 0)
+    {
+        FatalIOErrorInFunction(couplingDict_)
+            << "voidFractionTimeAveraging " << alphaTime_ << " must be 0 (off)"
+            << " or a positive time constant in seconds" << nl
+            << exit(FatalIOError);
+    }
     if (couplingDict_.found("laminarSwitch"))
     {
         const dictionary& ls = couplingDict_.subDict("laminarSwitch");
@@ -321,8 +373,22 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
     );
 
     // Start from the void fraction of the particles present now (initial
-    // particles or a restart), so that d(alpha)/dt has no jump at the first step.
-    fetchExchange();
+    // particles or a restart), so that d(alpha)/dt has no jump at the first
+    // step; a time-filtered field continues from the one written.
+    const bool alphaWritten =
+        IOobject
+        (
+            "voidfraction",
+            mesh.time().timeName(),
+            mesh,
+            IOobject::MUST_READ
+        ).typeHeaderOk<volScalarField>(true);
+    fetchExchange
+    (
+        alphaTime_ > 0 && alphaWritten
+      ? alphaUpdate::keep
+      : alphaUpdate::replace
+    );
 
     RdemStats s;
     check(lib_.world_stats(world_, &s), "rdem_world_stats");
@@ -399,18 +465,21 @@ void Foam::demCoupling::evolve
     f.nu = gAverage(nu.primitiveField());
 
     const auto start = std::chrono::steady_clock::now();
-    check
-    (
-        lib_.world_evolve(world_, &f, mesh_.time().deltaTValue()),
-        "rdem_world_evolve"
-    );
+    {
+        fpeGuard guard;
+        check
+        (
+            lib_.world_evolve(world_, &f, mesh_.time().deltaTValue()),
+            "rdem_world_evolve"
+        );
+    }
     check
     (
         lib_.world_set_time(world_, mesh_.time().value()),
         "rdem_world_set_time"
     );
 
-    fetchExchange();
+    fetchExchange(alphaUpdate::filter);
     demTime_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     RdemStats s;
@@ -470,6 +539,7 @@ void Foam::demCoupling::laminarSwitch
 
 RdemMonitorReport Foam::demCoupling::monitor(const RdemFlowSample& sample)
 {
+    fpeGuard guard;
     RdemMonitorReport r;
     check(lib_.world_monitor(world_, &sample, &r), "rdem_world_monitor");
     return r;

@@ -21,6 +21,7 @@ Description
     coupling
     {
         ddtVoidfraction on;         // d(alpha)/dt in continuity (default on)
+        voidFractionTimeAveraging 0; // [s] time filter of the void fraction
         laminarSwitch               // optional: nut -> 0 below Re
         {
             Re          2300;       // critical bulk Reynolds number
@@ -99,6 +100,9 @@ class demCoupling
         //- Include d(alpha)/dt in continuity
         bool ddtVoidfraction_;
 
+        //- Time constant of the void fraction's time filter [s] (0: none)
+        scalar alphaTime_;
+
         //- Laminar switch settings (ReCrit_ <= 0: off)
         scalar ReCrit_;
         word bulkPatch_;
@@ -117,8 +121,11 @@ class demCoupling
         void check(RdemStatus status, const char* call) const;
         void sendMesh();
 
+        //- How the void fraction takes the DEM's
+        enum class alphaUpdate { replace, filter, keep };
+
         //- Copy the DEM's coupling fields into voidfraction, Ksl, Us, fExplicit
-        void fetchExchange();
+        void fetchExchange(alphaUpdate update);
         fileName demDir(const word& timeName) const;
 
 

@@ -664,7 +664,7 @@ impl Settings {
                 // Keys read by the solver (demPimpleFoam) are accepted here too.
                 d.check_keys(&[
                     "voidFractionModel", "alphaMin", "smoothing", "forces", "dragCorrection", "fluidVelocity", "outletPatches", "ddtVoidfraction",
-                    "laminarSwitch", "library",
+                    "laminarSwitch", "library", "voidFractionTimeAveraging",
                 ])?;
                 let mut forces = FluidForces {
                     drag: false,

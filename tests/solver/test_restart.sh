@@ -35,4 +35,13 @@ print(f"{'ok' if ok else 'not ok'} - restarted run ends in the same DEM state "
 sys.exit(0 if ok else 1)
 PY
 [ $? -eq 0 ] || FAILED=1
+
+# The void fraction (time-filtered in the tutorial: the restart continues
+# the filter from the written field) is the same to the last bit.
+if cmp -s "$a/0.02/voidfraction" "$b/0.02/voidfraction"; then
+    ok "restarted run writes the identical void fraction field"
+else
+    not_ok "restarted run writes the identical void fraction field" \
+        "$(cmp "$a/0.02/voidfraction" "$b/0.02/voidfraction" 2>&1 | head -2)"
+fi
 finish
