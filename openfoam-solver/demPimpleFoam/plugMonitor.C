@@ -106,7 +106,8 @@ Foam::plugMonitor::plugMonitor
     nU_(0),
     intervalStart_(mesh.time().value()),
     wallStart_(std::chrono::steady_clock::now()),
-    lastProgress_(0)
+    lastProgress_(0),
+    lastProgressTime_(mesh.time().value())
 {
     if (!active_)
     {
@@ -223,7 +224,11 @@ bool Foam::plugMonitor::update
     const bool last = r.stop || runTime.value() >= runTime.endTime().value() - 0.5*runTime.deltaTValue();
     if (wall - lastProgress_ >= r.progress_interval || last)
     {
+        // The pace of the last interval: particles make the injection
+        // phase far slower than the fluid-only start-up.
+        const scalar pace = (wall - lastProgress_)/max(t - lastProgressTime_, VSMALL);
         lastProgress_ = wall;
+        lastProgressTime_ = t;
         const scalar t0 = runTime.startTime().value();
         const scalar tEnd = runTime.endTime().value();
         const scalar done = (t - t0)/max(tEnd - t0, VSMALL);
@@ -243,7 +248,7 @@ bool Foam::plugMonitor::update
         Info<< ", wall " << label(wall) << " s";
         if (done > 0 && done < 1)
         {
-            Info<< ", about " << label(wall*(1 - done)/done) << " s to go";
+            Info<< ", about " << label(pace*(tEnd - t)) << " s to go";
         }
         Info<< endl;
     }

@@ -95,6 +95,9 @@ class plugMonitor
         std::chrono::steady_clock::time_point wallStart_;
         scalar lastProgress_;
 
+        //- Simulated time of the last progress line
+        scalar lastProgressTime_;
+
 
     // Private Member Functions
 
