@@ -1,10 +1,20 @@
 #!/usr/bin/env python3
 """ErgunBed check: the pressure drop over the bed against the superficial
-velocity U of the inflow ramp (0/U), from the inlet pressure
-(postProcessing/pInlet; the outlet is at p = 0 and p has no hydrostatic part).
+velocity U of the inflow ramp (0/U: superficial flow rate Q, U = Q / A), from
+the inlet pressure (postProcessing/pInlet, written every step; the outlet is
+at p = 0 and p has no hydrostatic part). The pressure is averaged over
+windows of 5 ms (10 steps; on the 1 s ramp U changes by 1.4 % of U_mf in
+one): the cells' void fraction moves in steps of a satellite point's volume
+as particles rattle in place, and d(alpha)/dt turns each step into a
+pressure spike of either sign (up to +-40 % step to step) that the
+average removes.
 
-Targets, from the bed as placed (bed.txt): height L (top of the highest
-sphere), porosity eps = 1 - N V_p / (A L), buoyant weight per area
+Targets, from the bed as placed (bed.txt): its porosity eps, that of the
+bed's interior (the exact sphere volume in the slab from d above the
+plate to 3 d below the top of the highest sphere), its height
+L = N V_p / (A (1 - eps)) (a uniform bed of that porosity holding all the
+spheres; the top of the highest sphere lies about a diameter above the
+surface, since single spheres sit on it), the buoyant weight per area
 W/A = N m_p (1 - rho/rho_p) g / A, and Ergun's law
 
     dP/L = 150 mu (1 - eps)^2 U / (eps^3 d^2) + 1.75 rho (1 - eps) U^2 / (eps^3 d),
@@ -32,8 +42,22 @@ RHO, MU, RHO_P, D, G, A = 10.0, 1.5e-3, 2000.0, 1e-3, 9.81, 0.01 * 0.01
 bed = [tuple(map(float, l.split()[:3])) for l in open(os.path.join(case, "bed.txt")) if l.strip() and not l.startswith("#")]
 n = len(bed)
 vp = math.pi / 6 * D ** 3
-L = max(p[1] for p in bed) + D / 2
-eps = 1 - n * vp / (A * L)
+top = max(p[1] for p in bed) + D / 2
+
+
+def solids(y0, y1):
+    """Solids fraction of the slab y0 < y < y1 (exact sphere-slab volumes)."""
+    r, v = D / 2, 0.0
+    cap = lambda h: math.pi * (r * r * h - h ** 3 / 3)  # volume from the centre plane to height h
+    for p in bed:
+        a, b = max(y0, p[1] - r), min(y1, p[1] + r)
+        if b > a:
+            v += cap(b - p[1]) - cap(a - p[1])
+    return v / (A * (y1 - y0))
+
+
+eps = 1 - solids(D, top - 3 * D)
+L = n * vp / (A * (1 - eps))
 w_a = n * RHO_P * vp * (1 - RHO / RHO_P) * G / A
 
 
@@ -50,18 +74,24 @@ def u_at(dp):
 
 
 u_mf = u_at(w_a)
-ramp = re.search(r"table \(\(0 \(0 ([0-9.e-]+) 0\)\) \(([0-9.e-]+) \(0 ([0-9.e-]+) 0\)\)\)", open(os.path.join(case, "0/U")).read())
-u0, t1, u1 = float(ramp.group(1)), float(ramp.group(2)), float(ramp.group(3))
-rows = []
+WINDOW = 5e-3
+ramp = re.search(r"massFlowRate\s+table \(\(0 ([0-9.e+-]+)\) \(([0-9.e+-]+) ([0-9.e+-]+)\)\)", open(os.path.join(case, "0/U")).read())
+u0, t1, u1 = float(ramp.group(1)) / A, float(ramp.group(2)), float(ramp.group(3)) / A
+samples = {}
 for l in open(os.path.join(case, "postProcessing/pInlet/0/surfaceFieldValue.dat")):
     if l.startswith("#") or not l.strip():
         continue
     t, p = map(float, l.split()[:2])
+    samples.setdefault(math.ceil(t / WINDOW - 1e-6), []).append((t, p))
+rows = []
+for k in sorted(samples):
+    s = samples[k]
+    t = sum(x[0] for x in s) / len(s)
     u = u0 + (u1 - u0) * min(t, t1) / t1
-    rows.append((u, RHO * p))
+    rows.append((u, RHO * sum(x[1] for x in s) / len(s)))
 
-print(f"ErgunBed: {n} spheres, bed height {1e3 * L:.2f} mm, porosity {eps:.3f}, W/A {w_a:.1f} Pa, "
-      f"Ergun U_mf {u_mf:.4f} m/s; ramp {u0} -> {u1} m/s over {t1} s")
+print(f"ErgunBed: {n} spheres, porosity {eps:.3f}, bed height {1e3 * L:.2f} mm (highest sphere's top {1e3 * top:.2f} mm), "
+      f"W/A {w_a:.1f} Pa, Ergun U_mf {u_mf:.4f} m/s; ramp {u0:g} -> {u1:g} m/s over {t1:g} s")
 failed = False
 
 
