@@ -60,6 +60,20 @@ surfaceScalarField alphaPhi
     ),
     voidfractionf*phi
 );
+alphaPhi.oldTime();
+
+// pEqn.H writes the ddt correction of its flux predictor for the Euler scheme
+{
+    ITstream& ddtIs = mesh.ddtScheme("ddt(voidfraction,U)");
+    const token scheme(ddtIs);
+    if (!scheme.isWord() || scheme.wordToken() != "Euler")
+    {
+        FatalErrorInFunction
+            << "system/fvSchemes: ddtSchemes gives '" << scheme
+            << "' for ddt(voidfraction,U); demPimpleFoam supports only Euler"
+            << exit(FatalError);
+    }
+}
 
 Info<< "Creating the phase-weighted turbulence model\n" << endl;
 autoPtr<PhaseIncompressibleTurbulenceModel<singlePhaseTransportModel>>

@@ -1,11 +1,65 @@
 volScalarField rAU(1.0/UEqn.A());
-surfaceScalarField rAUf("rAUf", fvc::interpolate(rAU));
 volVectorField HbyA(constrainHbyA(rAU*UEqn.H(), U, p));
 
+// Face conductance of the superficial flux alphaPhi = alpha U & Sf. A cell's
+// momentum balance gives alpha U = alpha HbyA - kP grad p with kP =
+// alpha^2 rAU [s]. Between two cell centres the flux passes through half of
+// each cell in series: the resistances 1/k add, so the face takes the
+// harmonic mean 1/kf = (1/kP + 1/kN)/2 (exact for a 1D steady flow on a
+// uniform mesh). A linear mean lets a dense cell beside a loose one (the
+// drag goes as about alpha^-4.7) pass the flux of the loose one: the top row
+// of a packed bed then carries half its share of the drop. Where alpha and
+// Ksl are uniform both means agree.
+const surfaceScalarField kf
+(
+    "kf",
+    1.0/linearInterpolate(1.0/(sqr(voidfraction)*rAU))
+);
+
+// Rhie-Chow ddt correction (Euler, checked in createFields.H), written for
+// the superficial flux. The cells' old-time part of alpha HbyA,
+// mP alpha_o U_o/dt with mP = alpha rAU, is replaced on the faces by the old
+// face flux, mf alphaPhi_o/dt, with mf = kf/alphah and alphah the harmonic
+// mean of alpha. In a steady fixed bed this gives
+//     alphaPhi = -snGrad(p)/(1/kf - 1/(alphah dt))
+//              = -snGrad(p)/mean over the two half cells of Ksl/(rho alpha^2),
+// the drag resistances in series, independent of the time step. (OpenFOAM's
+// fvc::ddtCorr(U, phi) mixes the interstitial phi with the interpolated cell
+// velocities; in a packed bed it left the interior rows carrying 0.75-0.85
+// of the inflow.) In a drag-dominated cell (Ksl dt/rho >> alpha) the
+// old-time part is only the fraction alpha/(alpha + Ksl dt/rho) of the flux,
+// so the correction is small there; where the drag is weak (an empty cell)
+// it carries the whole old flux and would let the cell velocities drift from
+// the face fluxes (nothing else ties them there). It is therefore weighted by
+// the drag's share of the cell balance, 1 - alpha rAU/dt =
+// (Ksl/rho) rAU (interpolated): full in a packed bed, none in clear fluid,
+// where the predictor is the plain interpolation of the cells' alpha HbyA.
+const dimensionedScalar rDeltaT(1.0/runTime.deltaT());
+surfaceScalarField alphaPhiDdtCorr
+(
+    "alphaPhiDdtCorr",
+    max(1.0 - rDeltaT*linearInterpolate(voidfraction*rAU), scalar(0))
+   *rDeltaT
+   *(
+        kf*linearInterpolate(1.0/voidfraction)*alphaPhi.oldTime()
+      - fvc::flux(voidfraction*rAU*voidfraction.oldTime()*U.oldTime())
+    )
+);
+// None on the domain's boundary: its flux is set by the boundary conditions
+// (constrainHbyA, constrainPressure)
+forAll(alphaPhiDdtCorr.boundaryField(), patchi)
+{
+    if (!alphaPhiDdtCorr.boundaryField()[patchi].coupled())
+    {
+        alphaPhiDdtCorr.boundaryFieldRef()[patchi] = 0;
+    }
+}
+
+// Interstitial flux predictor: alphaPhi = voidfractionf*phi
 surfaceScalarField phiHbyA
 (
     "phiHbyA",
-    fvc::flux(HbyA) + voidfractionf*rAUf*fvc::ddtCorr(U, phi)
+    (fvc::flux(voidfraction*HbyA) + alphaPhiDdtCorr)/voidfractionf
 );
 
 if (p.needReference())
@@ -13,8 +67,9 @@ if (p.needReference())
     adjustPhi(phiHbyA, U, p);
 }
 
-// -alpha grad p in the momentum equation: the face coefficient of grad p
-surfaceScalarField Dp("Dp", voidfractionf*rAUf);
+// -alpha grad p in the momentum equation: the face coefficient of grad p in
+// the interstitial flux phi
+surfaceScalarField Dp("Dp", kf/voidfractionf);
 
 // Update the pressure BCs to ensure flux consistency
 constrainPressure(p, U, phiHbyA, Dp);
@@ -45,5 +100,12 @@ alphaPhi = voidfractionf*phi;
 
 p.relax();
 
-U = HbyA - rAU*voidfraction*fvc::grad(p);
+// The cell velocity from the pressure-driven part of the face fluxes,
+// U = HbyA + reconstruct(alphaPhi - alphaPhiHbyA)/alpha, not from the Gauss
+// gradient of p: with the harmonic kf the face pressure between a dense and
+// a loose cell is not the linear mean of theirs, and -rAU alpha grad(p)
+// would give the dense cell too little velocity and the loose one (and an
+// empty cell above it) several times the inflow. In a uniform field on an
+// orthogonal mesh both forms agree.
+U = HbyA + fvc::reconstruct(alphaPhi - voidfractionf*phiHbyA)/voidfraction;
 U.correctBoundaryConditions();
