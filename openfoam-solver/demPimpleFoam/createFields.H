@@ -62,7 +62,23 @@ surfaceScalarField alphaPhi
 );
 alphaPhi.oldTime();
 
-// pEqn.H writes the ddt correction of its flux predictor for the Euler scheme
+//- Face conductance of the pressure equation (pEqn.H), coupling keyword
+//  faceConductance: linear (pimpleFoam's) or harmonic (series resistances of
+//  the two half cells, for packed beds; needs the Euler ddt scheme)
+const word faceConductance
+(
+    dem.properties().subOrEmptyDict("coupling")
+   .getOrDefault<word>("faceConductance", "linear")
+);
+if (faceConductance != "linear" && faceConductance != "harmonic")
+{
+    FatalErrorInFunction
+        << "constant/demProperties: coupling.faceConductance '"
+        << faceConductance << "' is not one of (linear harmonic)"
+        << exit(FatalError);
+}
+const bool harmonicConductance = (faceConductance == "harmonic");
+if (harmonicConductance)
 {
     ITstream& ddtIs = mesh.ddtScheme("ddt(voidfraction,U)");
     const token scheme(ddtIs);
@@ -70,8 +86,8 @@ alphaPhi.oldTime();
     {
         FatalErrorInFunction
             << "system/fvSchemes: ddtSchemes gives '" << scheme
-            << "' for ddt(voidfraction,U); demPimpleFoam supports only Euler"
-            << exit(FatalError);
+            << "' for ddt(voidfraction,U); coupling.faceConductance harmonic"
+            << " supports only Euler" << exit(FatalError);
     }
 }
 

@@ -663,7 +663,7 @@ impl Settings {
             Some(d) => {
                 // Keys read by the solver (demPimpleFoam) are accepted here too.
                 d.check_keys(&[
-                    "voidFractionModel", "alphaMin", "smoothing", "forces", "dragCorrection", "fluidVelocity", "outletPatches", "ddtVoidfraction",
+                    "voidFractionModel", "alphaMin", "smoothing", "forces", "dragCorrection", "fluidVelocity", "outletPatches", "ddtVoidfraction", "faceConductance",
                     "laminarSwitch", "library",
                 ])?;
                 let mut forces = FluidForces {
