@@ -60,6 +60,36 @@ surfaceScalarField alphaPhi
     ),
     voidfractionf*phi
 );
+alphaPhi.oldTime();
+
+//- Face conductance of the pressure equation (pEqn.H), coupling keyword
+//  faceConductance: linear (pimpleFoam's) or harmonic (series resistances of
+//  the two half cells, for packed beds; needs the Euler ddt scheme)
+const word faceConductance
+(
+    dem.properties().subOrEmptyDict("coupling")
+   .getOrDefault<word>("faceConductance", "linear")
+);
+if (faceConductance != "linear" && faceConductance != "harmonic")
+{
+    FatalErrorInFunction
+        << "constant/demProperties: coupling.faceConductance '"
+        << faceConductance << "' is not one of (linear harmonic)"
+        << exit(FatalError);
+}
+const bool harmonicConductance = (faceConductance == "harmonic");
+if (harmonicConductance)
+{
+    ITstream& ddtIs = mesh.ddtScheme("ddt(voidfraction,U)");
+    const token scheme(ddtIs);
+    if (!scheme.isWord() || scheme.wordToken() != "Euler")
+    {
+        FatalErrorInFunction
+            << "system/fvSchemes: ddtSchemes gives '" << scheme
+            << "' for ddt(voidfraction,U); coupling.faceConductance harmonic"
+            << " supports only Euler" << exit(FatalError);
+    }
+}
 
 Info<< "Creating the phase-weighted turbulence model\n" << endl;
 autoPtr<PhaseIncompressibleTurbulenceModel<singlePhaseTransportModel>>
