@@ -6,6 +6,10 @@ scratch
 case=$SCRATCH/orifice
 # 0.02 s: injection from 0.002 s at 5e4 /s gives ~900 particles near the inlet.
 short_orifice_case "$case" 0.02 0.01 0.002 50000
+# The volume check below is of the spatial mapping at one instant: the
+# tutorial's time filter of the void fraction (which lags the particles by
+# design) is switched off here.
+foamDictionary -entry coupling.voidFractionTimeAveraging -set 0 "$case/constant/demProperties" >/dev/null
 
 if run_in "$case" blockMesh && run_in "$case" demPimpleFoam; then
     ok "coupled run of orificePlug2D to t = 0.02 s"
