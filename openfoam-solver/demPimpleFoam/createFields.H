@@ -91,6 +91,29 @@ if (harmonicConductance)
     }
 }
 
+//- The pressure gradient handed to the particles with the harmonic face
+//  conductance (pEqn.H sets it, demCoupling::evolve looks it up by name): the
+//  one consistent with the face fluxes. Linear: fvc::grad(p) in evolve.
+autoPtr<volVectorField> gradpFaces;
+if (harmonicConductance)
+{
+    gradpFaces.reset
+    (
+        new volVectorField
+        (
+            IOobject
+            (
+                "gradpFaces",
+                runTime.timeName(),
+                mesh,
+                IOobject::NO_READ,
+                IOobject::NO_WRITE
+            ),
+            fvc::grad(p)
+        )
+    );
+}
+
 Info<< "Creating the phase-weighted turbulence model\n" << endl;
 autoPtr<PhaseIncompressibleTurbulenceModel<singlePhaseTransportModel>>
 turbulence

@@ -442,7 +442,14 @@ void Foam::demCoupling::evolve
     const volScalarField& nu
 )
 {
-    const volVectorField gradp(fvc::grad(p));
+    // With coupling.faceConductance harmonic the solver's flux-consistent
+    // gradient (pEqn.H), else the Gauss gradient
+    const volVectorField gradp
+    (
+        mesh_.foundObject<volVectorField>("gradpFaces")
+      ? mesh_.lookupObject<volVectorField>("gradpFaces")
+      : fvc::grad(p)()
+    );
 
     // curl(U) only when the DEM needs it (lift on): a force switched off
     // costs nothing.

@@ -114,6 +114,15 @@ p.relax();
 if (harmonicConductance)
 {
     U = HbyA + fvc::reconstruct(alphaPhi - voidfractionf*phiHbyA)/voidfraction;
+
+    // For the particles (demCoupling::evolve): the cell gradient that drives
+    // the same pressure fluxes through the cell's own conductance kP,
+    // reconstruct(kf snGrad(p) |Sf|)/kP. The Gauss gradient (linear face
+    // values) puts in a loose cell beside a dense one part of the dense
+    // half cell's drop: several times its own gradient.
+    gradpFaces.ref() =
+        fvc::reconstruct(kf*fvc::snGrad(p)*mesh.magSf())
+       /(sqr(voidfraction)*rAU);
 }
 else
 {
