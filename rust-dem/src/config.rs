@@ -665,7 +665,7 @@ impl Settings {
             }
             None => 0.5 * particles.diameter,
         };
-        Ok(Settings {
+        let settings = Settings {
             source: path.to_path_buf(),
             particles,
             walls,
@@ -683,7 +683,67 @@ impl Settings {
                 Err(_) => None,
             },
             skin,
-        })
+        };
+        settings.check_cohesion_overlap()?;
+        Ok(settings)
+    }
+
+    /// Refuse a cohesion the contact cannot hold: a resting contact settles
+    /// where the elastic repulsion equals F_C = 1.5 pi gamma R_c (Hertz:
+    /// 4/3 E* sqrt(R*) delta^(3/2) = F_C; linear: k_n delta = F_C). At an
+    /// overlap of one radius or more the centre of one particle would sit on
+    /// the surface of the other (or behind a wall), so the particles would
+    /// pass through each other: refused, with the modulus or work of
+    /// cohesion that would do. gamma is the largest the case can reach
+    /// (temperature table included).
+    fn check_cohesion_overlap(&self) -> Result<()> {
+        let CohesionModel::Constant { energy, wall_energy, radius } = self.contact.cohesion else { return Ok(()) };
+        let p = &self.particles;
+        let r = p.radius();
+        let mut gamma = energy;
+        let mut gamma_wall = wall_energy;
+        if let Some(t) = &self.contact.temperature {
+            if let Some((a, b)) = t.cohesion {
+                for &(_, temp) in &t.table {
+                    gamma = gamma.max(a + b * temp);
+                }
+                gamma_wall = gamma_wall.max(self.contact.wall_ratio * (a + b * t.table[0].1));
+            }
+        }
+        let one_p = (1.0 - p.poissons_ratio.powi(2)) / p.youngs_modulus;
+        let one_w = (1.0 - self.walls.poissons_ratio.powi(2)) / self.walls.youngs_modulus;
+        // (what, E*, R*, R_c, gamma) of a pair and of a wall contact.
+        let r_c_pair = if radius == CohesionRadius::Effective { 0.5 * r } else { r };
+        let contacts = [("pair", 1.0 / (2.0 * one_p), 0.5 * r, r_c_pair, gamma), ("particle-wall", 1.0 / (one_p + one_w), r, r, gamma_wall)];
+        for (what, e_star, r_eff, r_c, g) in contacts {
+            let f_c = 1.5 * std::f64::consts::PI * g * r_c;
+            let delta = match self.contact.normal {
+                NormalModel::Hertz => (f_c / (4.0 / 3.0 * e_star * r_eff.sqrt())).powf(2.0 / 3.0),
+                NormalModel::Linear { k_n, .. } => f_c / k_n,
+            };
+            if delta >= r {
+                // delta grows as gamma^(2/3) (Hertz) or gamma (linear).
+                let ratio = delta / r;
+                let g_max = match self.contact.normal {
+                    NormalModel::Hertz => g / ratio.powf(1.5),
+                    NormalModel::Linear { .. } => g / ratio,
+                };
+                let stiffer = match (self.contact.normal, what) {
+                    (NormalModel::Hertz, "pair") => format!("youngsModulus >= {:.3e} Pa or ", p.youngs_modulus * ratio.powf(1.5)),
+                    (NormalModel::Linear { k_n, .. }, _) => format!("normalStiffness >= {:.3e} N/m or ", k_n * ratio),
+                    _ => String::new(),
+                };
+                return Err(DemError::Input(format!(
+                    "{}, dictionary 'contact': a resting {what} contact balances the cohesion force 1.5 pi gamma R_c = {f_c:.3e} N \
+                     (gamma {g} J/m2) only at an overlap of {ratio:.2} particle radii, so the particles would pass through \
+                     {}; use {stiffer}a work of cohesion <= {g_max:.3e} J/m2 (cohesionEnergy{})",
+                    self.source.display(),
+                    if what == "pair" { "each other" } else { "the wall" },
+                    if what == "pair" { "" } else { ", wallCohesionEnergy or wallRatio" }
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// The DEM step [s]: the set `deltaT`, or the Rayleigh fraction of the
@@ -739,6 +799,17 @@ mod tests {
         let e = parse(&format!("{GOOD} timeStep {{ deltaT 2e-4; }}")).unwrap().dem_time_step().unwrap_err();
         let m = e.to_string();
         assert!(m.contains("stability limit") && m.contains("1.06"), "{m}");
+    }
+
+    /// gamma = 1 J/m2 on E = 1e4 Pa: Hertz balances F_C = 9.4e-4 N only at
+    /// delta = (F_C / (4/3 E* sqrt(R*)))^(2/3) = 5.3e-4 m = 2.6 r (pair): refused,
+    /// naming both settings; on the paper's E = 1e5 Pa it is 0.57 r: accepted.
+    #[test]
+    fn cohesion_that_hertz_cannot_hold_is_refused() {
+        let sticky = |e: &str| GOOD.replace("youngsModulus 1e5", e).replace("friction 0.1; }", "friction 0.1; cohesionModel constant; cohesionEnergy 1; }");
+        let m = parse(&sticky("youngsModulus 1e4")).unwrap_err().to_string();
+        assert!(m.contains("2.6") && m.contains("youngsModulus >=") && m.contains("cohesionEnergy"), "{m}");
+        parse(&sticky("youngsModulus 1e5")).unwrap();
     }
 
     #[test]

@@ -39,6 +39,8 @@ pub struct Injector {
     depth: f64,
     /// Restartable state.
     pub state: InjectorState,
+    /// The deferral warning was printed.
+    warned: bool,
 }
 
 impl Injector {
@@ -57,6 +59,7 @@ impl Injector {
                 axes: [(Vec3::x(), half.x), (Vec3::y(), half.y)],
                 depth: half.z,
                 state: InjectorState { owed: 0.0, rng: SplitMix64::new(props.seed), injected: 0, deferred: 0 },
+                warned: false,
             });
         }
         let Some(pi) = mesh.patch_index(&props.patch) else {
@@ -97,6 +100,7 @@ impl Injector {
             axes,
             depth: 0.0,
             state: InjectorState { owed: 0.0, rng: SplitMix64::new(props.seed), injected: 0, deferred: 0 },
+            warned: false,
         })
     }
 
@@ -160,6 +164,19 @@ impl Injector {
                 None => {
                     // No room now: keep what is owed for the next step.
                     self.state.deferred += 1;
+                    if !self.warned {
+                        self.warned = true;
+                        let place = if self.props.region.is_some() { "into its region".to_string() } else { format!("through patch '{}'", self.props.patch) };
+                        eprintln!(
+                            "rust-dem: warning: injection {place}: no room for {:.0} more particles at t = {} s \
+                             ({placed} placed in this step); they are deferred to later steps, never dropped \
+                             (the backlog is in the state and dem.dat's injected column shows what entered). \
+                             The rate {rate:.3e} /s is more than the {} can take at this packing. Printed once.",
+                            self.state.owed.floor(),
+                            t + dt,
+                            if self.props.region.is_some() { "region" } else { "patch" }
+                        );
+                    }
                     break;
                 }
             }

@@ -20,6 +20,7 @@ pub mod dict;
 pub mod error;
 pub mod ffi;
 pub mod fluid;
+pub mod guards;
 pub mod forces;
 pub mod injection;
 pub mod io;

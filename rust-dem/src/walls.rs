@@ -64,6 +64,27 @@ impl Triangle {
         let denom = 1.0 / (va + vb + vc);
         (a + ab * (vb * denom) + ac * (vc * denom), true)
     }
+
+    /// True when the segment from `p0` to `p1` passes through the triangle:
+    /// its ends lie strictly on opposite sides of the plane and the point
+    /// where it meets the plane is inside the triangle or on its edges (to
+    /// 1e-9 in barycentric coordinates). Either side may be the fluid side.
+    pub fn crossed_by(&self, p0: &Vec3, p1: &Vec3) -> bool {
+        let s0 = (p0 - self.a).dot(&self.normal);
+        let s1 = (p1 - self.a).dot(&self.normal);
+        if !(s0 * s1 < 0.0) {
+            return false;
+        }
+        let q = p0 + (p1 - p0) * (s0 / (s0 - s1));
+        let (e0, e1, d) = (self.b - self.a, self.c - self.a, q - self.a);
+        let (d00, d01, d11) = (e0.dot(&e0), e0.dot(&e1), e1.dot(&e1));
+        let (d20, d21) = (d.dot(&e0), d.dot(&e1));
+        let den = d00 * d11 - d01 * d01;
+        let v = (d11 * d20 - d01 * d21) / den;
+        let w = (d00 * d21 - d01 * d20) / den;
+        let tol = 1e-9;
+        v >= -tol && w >= -tol && v + w <= 1.0 + tol
+    }
 }
 
 /// The triangles of the named mesh patches; a name missing from the mesh is
@@ -99,6 +120,8 @@ pub struct Walls {
     pub triangles: Vec<Triangle>,
     origin: Vec3,
     h: f64,
+    /// Largest particle-wall contact distance the bins were built for [m].
+    reach: f64,
     n: [usize; 3],
     offsets: Vec<usize>,
     items: Vec<usize>,
@@ -126,7 +149,7 @@ impl Walls {
         for a in 0..3 {
             n[a] = ((ext[a] / h).ceil() as usize).clamp(1, 4096);
         }
-        let mut walls = Walls { triangles, origin, h, n, offsets: vec![], items: vec![] };
+        let mut walls = Walls { triangles, origin, h, reach, n, offsets: vec![], items: vec![] };
         let nb = n[0] * n[1] * n[2];
         let mut lists: Vec<Vec<usize>> = vec![Vec::new(); nb];
         for (t, tri) in walls.triangles.iter().enumerate() {
@@ -165,6 +188,34 @@ impl Walls {
         let b = self.bin(x);
         let k = (b[2] * self.n[1] + b[1]) * self.n[0] + b[0];
         &self.items[self.offsets[k]..self.offsets[k + 1]]
+    }
+
+    /// The lowest-numbered triangle that the path of a particle centre from
+    /// `p0` to `p1` passes through (tunnelling), if any. A path shorter than
+    /// the binning reach only needs the candidates of `p0` (a triangle it
+    /// crosses lies within the path's length of `p0`); a longer one tests
+    /// the triangles of every bin its bounding box touches.
+    pub fn crossing(&self, p0: &Vec3, p1: &Vec3) -> Option<usize> {
+        if self.triangles.is_empty() {
+            return None;
+        }
+        let hits = |items: &[usize]| items.iter().copied().filter(|&t| self.triangles[t].crossed_by(p0, p1)).min();
+        if (p1 - p0).norm_squared() <= self.reach * self.reach {
+            return hits(self.candidates(p0));
+        }
+        let (lo, hi) = (self.bin(&p0.inf(p1)), self.bin(&p0.sup(p1)));
+        let mut best: Option<usize> = None;
+        for k in lo[2]..=hi[2] {
+            for j in lo[1]..=hi[1] {
+                for i in lo[0]..=hi[0] {
+                    let b = (k * self.n[1] + j) * self.n[0] + i;
+                    if let Some(t) = hits(&self.items[self.offsets[b]..self.offsets[b + 1]]) {
+                        best = Some(best.map_or(t, |u| u.min(t)));
+                    }
+                }
+            }
+        }
+        best
     }
 }
 
@@ -227,6 +278,26 @@ mod tests {
         assert_eq!(t.closest_point(&Vec3::new(0.5, -1.0, 0.3)), Vec3::new(0.5, 0.0, 0.0));
         let q = t.closest_point(&Vec3::new(1.0, 1.0, 0.0));
         assert!((q - Vec3::new(0.5, 0.5, 0.0)).norm() < 1e-15);
+    }
+
+    /// A path through the face, through an edge, beside it, parallel to it
+    /// and ending on it; a long path found through the bins.
+    #[test]
+    fn crossing_a_triangle_is_found_on_either_side_and_only_there() {
+        let t = Triangle { a: Vec3::zeros(), b: Vec3::x(), c: Vec3::y(), normal: Vec3::z() };
+        let (up, down) = (Vec3::new(0.2, 0.2, 1.0), Vec3::new(0.2, 0.2, -1.0));
+        assert!(t.crossed_by(&up, &down) && t.crossed_by(&down, &up));
+        assert!(t.crossed_by(&Vec3::new(0.5, 0.5, 1.0), &Vec3::new(0.5, 0.5, -1.0)), "on the edge");
+        assert!(!t.crossed_by(&Vec3::new(0.6, 0.6, 1.0), &Vec3::new(0.6, 0.6, -1.0)), "beside it");
+        assert!(!t.crossed_by(&Vec3::new(0.2, 0.2, 0.1), &Vec3::new(0.3, 0.2, 0.1)), "parallel");
+        assert!(!t.crossed_by(&up, &Vec3::new(0.2, 0.2, 0.0)), "ends on the plane");
+        let m = FoamMesh::block(Vec3::zeros(), Vec3::new(1.0, 1.0, 1.0), [4, 4, 4], ["wall"; 6]);
+        let names: Vec<String> = m.patches.iter().map(|p| p.name.clone()).collect();
+        let w = Walls::from_mesh(&m, &names, 0.01, "test").unwrap();
+        let hit = w.crossing(&Vec3::new(0.3, 0.5, 0.5), &Vec3::new(-2.0, 0.5, 0.5)).expect("through xmin");
+        assert!(w.triangles[hit].a.x == 0.0 && w.triangles[hit].b.x == 0.0);
+        assert_eq!(w.crossing(&Vec3::new(0.3, 0.5, 0.5), &Vec3::new(0.7, 0.6, 0.5)), None);
+        assert!(w.crossing(&Vec3::new(0.5, 0.005, 0.5), &Vec3::new(0.5, -0.005, 0.5)).is_some(), "short path");
     }
 
     #[test]

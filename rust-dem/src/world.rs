@@ -7,6 +7,7 @@ use crate::contact::ContactLaw;
 use crate::coupling::{self, ExchangeSums, VolumeBalance};
 use crate::error::{DemError, Result};
 use crate::fluid::{self, FluidAtParticle, FluidProps};
+use crate::guards::{Fastest, Guards};
 use crate::forces::{self, ForceInputs, PairScratch};
 use crate::injection::Injector;
 use crate::mesh::{FoamMesh, Location};
@@ -38,6 +39,9 @@ pub struct Stats {
     #[serde(skip)]
     pub volume: VolumeBalance,
 }
+
+/// Overlap / radius at which a run stops (see `World::check_overlap_limit`).
+const OVERLAP_LIMIT: f64 = 1.5;
 
 /// Below this many particles a step runs on one thread.
 const SMALL_SCENE: usize = 2000;
@@ -96,6 +100,8 @@ pub struct World {
     /// Map the particle volume to the void fraction after each step (a
     /// DEM-only run with no consumer of the field switches it off).
     pub void_fraction_on: bool,
+    /// Run-time checks of the step (contact time, displacement, tunnelling).
+    pub guards: Guards,
     geometry: Option<Geometry>,
     laws: (ContactLaw, ContactLaw),
     gravity: Vec3,
@@ -171,6 +177,7 @@ impl World {
             injector: None,
             dem_dt,
             void_fraction_on: true,
+            guards: Guards::default(),
             geometry: None,
             laws,
             gravity,
@@ -456,7 +463,33 @@ impl World {
         let pool = if self.particles.len() < SMALL_SCENE { self.pool_small.clone() } else { self.pool.clone() };
         let result = pool.install(|| self.evolve_with(&geo, dt));
         self.geometry = Some(geo);
-        result
+        result?;
+        self.check_overlap_limit()
+    }
+
+    /// An overlap of 1.5 radii puts the centres of two equal particles less
+    /// than half a radius apart: the contact law no longer keeps them apart
+    /// (at 2 radii they coincide and pass through each other) and the result
+    /// means nothing. Stop, naming the pair. (Between 0.5 and 1.5 radii the
+    /// run goes on after the overlapWarning message: a hard cohesive impact
+    /// passes through one radius and comes back.)
+    fn check_overlap_limit(&self) -> Result<()> {
+        if self.stats.max_overlap_ratio < OVERLAP_LIMIT {
+            return Ok(());
+        }
+        let (worst, (a, b)) = self.worst_overlap(0);
+        let p = &self.particles;
+        let who = match b {
+            Some(b) if worst >= OVERLAP_LIMIT => format!("particles {} and {} overlap", p.id[a], p.id[b]),
+            _ => "two particles overlapped".to_string(),
+        };
+        Err(DemError::Physics(format!(
+            "{who} by {:.2} radii at t = {} s: the contacts cannot hold them apart. The forces on them (cohesion, \
+             drag, the weight above) are too large for the stiffness: raise youngsModulus or lower cohesionEnergy \
+             (a resting pair overlaps delta = (F_C / (4/3 E* sqrt(R*)))^(2/3); a cluster pulls deeper)",
+            self.stats.max_overlap_ratio,
+            self.time
+        )))
     }
 
     fn evolve_with(&mut self, geo: &Geometry, dt: f64) -> Result<()> {
@@ -491,12 +524,23 @@ impl World {
             }
         }
 
+        // The speed above which a particle's contacts would be resolved by too
+        // few steps, or it would move more than a radius per step (for the
+        // smallest particle, whose contacts are the shortest).
+        let (r_min, m_min) = self.particles.radius.iter().zip(&self.particles.mass).fold((f64::MAX, f64::MAX), |a, (&r, &m)| if r < a.0 { (r, m) } else { a });
+        let watch = if self.particles.is_empty() {
+            f64::INFINITY
+        } else {
+            self.guards.check_linear(h, &self.laws.0.normal, &self.laws.1.normal, r_min, m_min)?;
+            Guards::watch_speed(h, &self.laws.0.normal, &self.laws.1.normal, r_min, m_min)
+        };
+
         let exchange = self.settings.coupling.forces.drag || self.settings.coupling.forces.lift;
         // Velocity Verlet with the two half kicks between sub-steps fused
         // into one pass with the drift: memory is read once per sub-step.
         for s in 0..n_sub {
             let t0 = std::time::Instant::now();
-            self.kick_drift(geo, if s == 0 { 0.5 * h } else { h }, h)?;
+            self.kick_drift(geo, if s == 0 { 0.5 * h } else { h }, h, watch)?;
             lap(&mut self.timers.integrate, t0);
             if exchange {
                 // With fluid forces, cells follow the particles every sub-step
@@ -586,12 +630,16 @@ impl World {
 
     /// One pass: kick v += k F/m, omega += k T/I, then drift x += h v and wrap
     /// across periodic planes; a wrapped particle gets the wall candidates of
-    /// its new side; a non-finite state is an error naming the particle.
-    fn kick_drift(&mut self, geo: &Geometry, k: f64, h: f64) -> Result<()> {
+    /// its new side; a non-finite state is an error naming the particle; a
+    /// particle whose centre passed through a wall triangle (tunnelled) is
+    /// reported, removed and counted as lost; a particle faster than `watch`
+    /// [m/s] has its speed checked against the step ([`Guards::check_step`]).
+    fn kick_drift(&mut self, geo: &Geometry, k: f64, h: f64, watch: f64) -> Result<()> {
         let p = &mut self.particles;
         let (force, torque, mass, radius) = (&p.force, &p.torque, &p.mass, &p.radius);
-        // (index, wrapped, finite) of the particles that need attention.
-        let flagged: Vec<(usize, bool, bool)> = p
+        let watch2 = watch * watch;
+        // (index, wrapped, finite, wall crossed, fast) of the particles that need attention.
+        let flagged: Vec<(usize, bool, bool, Option<usize>, bool)> = p
             .pos
             .par_iter_mut()
             .zip(p.vel.par_iter_mut())
@@ -602,23 +650,57 @@ impl World {
                 let km = k / mass[i];
                 *v += force[i] * km;
                 *w += torque[i] * (km / (0.4 * radius[i] * radius[i]));
+                let start = *x;
                 *x += *v * h;
+                let crossed = geo.walls.crossing(&start, x);
                 let before = *x;
                 geo.per.wrap(x);
                 let wrapped = *x != before;
                 let finite = x.iter().chain(v.iter()).chain(w.iter()).all(|c| c.is_finite());
-                (wrapped || !finite).then_some((i, wrapped, finite))
+                let fast = v.norm_squared() > watch2;
+                (wrapped || !finite || crossed.is_some() || fast).then_some((i, wrapped, finite, crossed, fast))
             })
             .collect();
-        if let Some(&(i, _, _)) = flagged.iter().find(|f| !f.2) {
+        if let Some(&(i, ..)) = flagged.iter().find(|f| !f.2) {
             return Err(self.non_finite(i));
         }
+        // The fastest of the fast ones (the lowest index among equals).
+        let fastest = flagged.iter().filter(|f| f.4).map(|f| f.0).fold(None, |best: Option<usize>, i| match best {
+            Some(b) if p.vel[b].norm_squared() >= p.vel[i].norm_squared() => Some(b),
+            _ => Some(i),
+        });
+        let fastest = fastest.map(|i| Fastest { id: p.id[i], speed: p.vel[i].norm(), radius: p.radius[i], mass: p.mass[i] });
         if !flagged.is_empty() && !geo.walls.triangles.is_empty() {
             let skin = self.settings.skin;
-            for &(i, _, _) in &flagged {
+            for &(i, _, _, _, _) in flagged.iter().filter(|f| f.1) {
                 let x = p.pos[i];
                 self.contacts.add_wall_candidates(i, &x, p.radius[i] + skin, &geo.walls);
             }
+        }
+        if flagged.iter().any(|f| f.3.is_some()) {
+            let mut remove = vec![false; p.len()];
+            for &(i, _, _, t, _) in flagged.iter().filter(|f| f.3.is_some()) {
+                let t = t.unwrap_or_default();
+                eprintln!(
+                    "rust-dem: warning: particle {} passed through a wall in one DEM step at t = {} s (wall triangle {t} \
+                     near {:?}; speed {:.3e} m/s, step {h:.3e} s, radius {:.3e} m); removed and counted as lost. \
+                     The DEM step is too large for this speed or the contact too soft for the force on it.",
+                    p.id[i],
+                    self.time + h,
+                    geo.walls.triangles[t].a.as_slice(),
+                    p.vel[i].norm(),
+                    p.radius[i]
+                );
+                remove[i] = true;
+                self.stats.lost += 1;
+                self.guards.crossings += 1;
+            }
+            self.contacts.invalidate(p);
+            p.retain(&remove);
+        }
+        if let Some(fast) = fastest {
+            let tr = self.settings.particles.rayleigh_time();
+            self.guards.check_step(&fast, h, &self.laws.0.normal, &self.laws.1.normal, tr, self.time + h)?;
         }
         Ok(())
     }
