@@ -67,6 +67,26 @@ pub struct StageTimers {
     pub insertion: f64,
 }
 
+/// The wall triangle (lowest index) the centre path `p0` -> `p1` of a
+/// particle of radius `r` crosses, given its wall contacts at `p0` (`slots`,
+/// when the neighbour list is current). A path up to the radius can only
+/// cross a wall the particle overlaps by r - |p1 - p0| or more, one of its
+/// contacts; a longer one (or no list) searches the wall bins. Rarely
+/// called: kept out of line so that the drift loop stays small.
+#[inline(never)]
+fn wall_crossed(walls: &Walls, slots: Option<&[crate::neighbour::WallSlot]>, p0: &Vec3, p1: &Vec3, r: f64) -> Option<usize> {
+    let d = (p1 - p0).norm();
+    match slots {
+        Some(slots) if d <= r => slots
+            .iter()
+            .filter(|s| s.overlap > 0.0 && s.overlap >= r - d)
+            .map(|s| s.tri as usize)
+            .filter(|&t| walls.triangles[t].crossed_by(p0, p1))
+            .min(),
+        _ => walls.crossing(p0, p1),
+    }
+}
+
 /// Adds the time since `start` to `slot` and returns now.
 #[inline]
 fn lap(slot: &mut f64, start: std::time::Instant) -> std::time::Instant {
@@ -113,6 +133,9 @@ pub struct World {
     satellites: Vec<Vec3>,
     scratch: PairScratch,
     overlap_warned: bool,
+    /// Largest overlap / radius of the latest force evaluation (1 before the
+    /// first): a bound on every wall overlap at the positions before a drift.
+    last_overlap_ratio: f64,
     pool: std::sync::Arc<rayon::ThreadPool>,
     /// A one-thread pool for small scenes, where waking more threads costs
     /// more than it saves.
@@ -189,6 +212,7 @@ impl World {
             satellites: coupling::satellite_points(),
             scratch: PairScratch::default(),
             overlap_warned: false,
+            last_overlap_ratio: 1.0,
             pool: std::sync::Arc::new(pool),
             pool_small: std::sync::Arc::new(
                 rayon::ThreadPoolBuilder::new()
@@ -638,6 +662,13 @@ impl World {
         let p = &mut self.particles;
         let (force, torque, mass, radius) = (&p.force, &p.torque, &p.mass, &p.radius);
         let watch2 = watch * watch;
+        // Wall contacts of the last force evaluation, at the positions before
+        // this drift (when the list is current).
+        let slots = (self.contacts.valid && self.contacts.walls.len() == p.len()).then_some(&self.contacts.walls);
+        // A path shorter than r (1 - deepest) cannot reach a wall: no wall
+        // overlaps more than the deepest contact of the last evaluation.
+        // In speeds: v^2 < clear_k r^2.
+        let clear_k = ((1.0 - self.last_overlap_ratio).max(0.0) / h).powi(2);
         // (index, wrapped, finite, wall crossed, fast) of the particles that need attention.
         let flagged: Vec<(usize, bool, bool, Option<usize>, bool)> = p
             .pos
@@ -652,12 +683,16 @@ impl World {
                 *w += torque[i] * (km / (0.4 * radius[i] * radius[i]));
                 let start = *x;
                 *x += *v * h;
-                let crossed = geo.walls.crossing(&start, x);
+                // The centre can only cross a wall within its path d = |v| h,
+                // i.e. one it overlaps by r - d or more: most particles are
+                // cleared by this one comparison.
+                let (r, v2) = (radius[i], v.norm_squared());
+                let crossed = if v2 < clear_k * r * r { None } else { wall_crossed(&geo.walls, slots.map(|s| &s[i][..]), &start, x, r) };
                 let before = *x;
                 geo.per.wrap(x);
                 let wrapped = *x != before;
                 let finite = x.iter().chain(v.iter()).chain(w.iter()).all(|c| c.is_finite());
-                let fast = v.norm_squared() > watch2;
+                let fast = v2 > watch2;
                 (wrapped || !finite || crossed.is_some() || fast).then_some((i, wrapped, finite, crossed, fast))
             })
             .collect();
@@ -783,6 +818,7 @@ impl World {
         lap(&mut self.timers.forces, t0);
         self.stats.contacts = st.contacts;
         self.stats.max_overlap_ratio = self.stats.max_overlap_ratio.max(st.max_overlap_ratio);
+        self.last_overlap_ratio = st.max_overlap_ratio;
     }
 
     fn accumulate_exchange(&mut self, geo: &Geometry) {

@@ -87,8 +87,9 @@ PY
 set_entry "$c/constant/demProperties" coupling.outletPatches "(outlet inlet)"
 foamDictionary -entry initialParticles -add '"particles.txt"' "$c/constant/demProperties" >/dev/null
 inlet_pressure "$c" 5e-5
-set_entry "$c/system/controlDict" endTime 0.01
-set_entry "$c/system/controlDict" writeInterval 0.01
+tl=0.01; [ "$long" = 1 ] && tl=0.2
+set_entry "$c/system/controlDict" endTime $tl
+set_entry "$c/system/controlDict" writeInterval $tl
 set_entry "$c/system/controlDict" deltaT 5e-4
 n_file=$(grep -vc '^#' "$c/particles.txt")
 if run_in "$c" blockMesh && run_in "$c" demPimpleFoam; then
@@ -103,8 +104,8 @@ if run_in "$c" blockMesh && run_in "$c" demPimpleFoam; then
     else
         ok "location: no particle lost or left through a wall"
     fi
-    run_in "$c" postProcess -func writeCellVolumes -time 0.01 >/dev/null
-    python3 "$TESTS_DIR/solver/check_coupling.py" "$c" 0.01 0.3 > "$c/check.out" 2>&1 || FAILED=1
+    run_in "$c" postProcess -func writeCellVolumes -time $tl >/dev/null
+    python3 "$TESTS_DIR/solver/check_coupling.py" "$c" $tl 0.3 > "$c/check.out" 2>&1 || FAILED=1
     sed 's/^\(not \)\{0,1\}ok - /&location: /' "$c/check.out"
 else
     not_ok "location: coupled run with particles on faces and vertices" "$(tail -15 "$c/log.demPimpleFoam")"
