@@ -371,7 +371,14 @@ impl World {
     /// with each other or the walls; and where (indices relative to `first`;
     /// None for a wall).
     fn worst_overlap(&self, first: usize) -> (f64, (usize, Option<usize>)) {
-        let Some(geo) = self.geometry.as_ref() else { return (0.0, (0, None)) };
+        match self.geometry.as_ref() {
+            Some(geo) => self.worst_overlap_in(geo, first),
+            None => (0.0, (0, None)),
+        }
+    }
+
+    /// [`Self::worst_overlap`] with the geometry given (during a step).
+    fn worst_overlap_in(&self, geo: &Geometry, first: usize) -> (f64, (usize, Option<usize>)) {
         let p = &self.particles;
         let pos = &p.pos[first..];
         let mut worst = (0.0, (0, None));
@@ -487,8 +494,7 @@ impl World {
         let pool = if self.particles.len() < SMALL_SCENE { self.pool_small.clone() } else { self.pool.clone() };
         let result = pool.install(|| self.evolve_with(&geo, dt));
         self.geometry = Some(geo);
-        result?;
-        self.check_overlap_limit()
+        result
     }
 
     /// An overlap of 1.5 radii puts the centres of two equal particles less
@@ -497,11 +503,11 @@ impl World {
     /// means nothing. Stop, naming the pair. (Between 0.5 and 1.5 radii the
     /// run goes on after the overlapWarning message: a hard cohesive impact
     /// passes through one radius and comes back.)
-    fn check_overlap_limit(&self) -> Result<()> {
-        if self.stats.max_overlap_ratio < OVERLAP_LIMIT {
+    fn check_overlap_limit(&self, geo: &Geometry) -> Result<()> {
+        if self.last_overlap_ratio < OVERLAP_LIMIT {
             return Ok(());
         }
-        let (worst, (a, b)) = self.worst_overlap(0);
+        let (worst, (a, b)) = self.worst_overlap_in(geo, 0);
         let p = &self.particles;
         let who = match b {
             Some(b) if worst >= OVERLAP_LIMIT => format!("particles {} and {} overlap", p.id[a], p.id[b]),
@@ -511,7 +517,7 @@ impl World {
             "{who} by {:.2} radii at t = {} s: the contacts cannot hold them apart. The forces on them (cohesion, \
              drag, the weight above) are too large for the stiffness: raise youngsModulus or lower cohesionEnergy \
              (a resting pair overlaps delta = (F_C / (4/3 E* sqrt(R*)))^(2/3); a cluster pulls deeper)",
-            self.stats.max_overlap_ratio,
+            self.last_overlap_ratio,
             self.time
         )))
     }
@@ -574,6 +580,7 @@ impl World {
                 lap(&mut self.timers.locate, t0);
             }
             self.compute_forces(geo, h);
+            self.check_overlap_limit(geo)?;
             if exchange {
                 // The velocities the drag of this sub-step was computed with.
                 let t0 = std::time::Instant::now();

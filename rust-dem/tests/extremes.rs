@@ -570,7 +570,8 @@ fn cohesive_clusters_keep_momentum_and_energy_or_stop_clearly() {
     let c = cluster(1e5, 1.0, 0.3, 0.01);
     let msg = c.stopped.map(|e| e.to_string()).expect("1 J/m2 on 1e5 Pa should stop");
     println!("cohesive cluster E 1e5 Pa, 1 J/m2: {msg}");
-    assert!(msg.contains("particles ") && msg.contains("radii") && msg.contains("cohesionEnergy"), "{msg}");
+    let named = msg.strip_prefix("particles ").and_then(|m| m.split_once(" overlap by ")).is_some_and(|(ids, _)| ids.split(" and ").all(|n| n.parse::<u64>().is_ok()));
+    assert!(named && msg.contains("radii") && msg.contains("cohesionEnergy"), "{msg}");
 }
 
 /// gamma = 1 J/m^2 on E = 1e4 Pa: Hertz balances the cohesion only at 2.6
