@@ -82,7 +82,6 @@ with open(sys.argv[1], "w") as f:
     f.write("# x y z [m]: on cell faces, edges, vertices and the periodic plane\n")
     for p in pts:
         f.write("%.17g %.17g %.17g\n" % p)
-print(len(pts))
 PY
 set_entry "$c/constant/demProperties" coupling.outletPatches "(outlet inlet)"
 foamDictionary -entry initialParticles -add '"particles.txt"' "$c/constant/demProperties" >/dev/null
