@@ -43,6 +43,11 @@ EOF
         foamDictionary -entry writePrecision -set 17 system/controlDict >/dev/null
         foamDictionary -entry injection -remove constant/demProperties >/dev/null
         foamDictionary -entry output.vtk -set off constant/demProperties >/dev/null
+        # No plug monitor (its inlet calibration needs the tutorial's
+        # totalPressure inlet) and no time filter of the void fraction: these
+        # cases check the instantaneous mapping and the raw ddt(alpha).
+        foamDictionary -entry monitor -remove constant/demProperties >/dev/null
+        foamDictionary -entry coupling.voidFractionTimeAveraging -set 0 constant/demProperties >/dev/null
     )
 }
 
