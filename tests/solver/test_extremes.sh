@@ -220,10 +220,17 @@ fi
 #       particles kept, no particle faster than 1 m/s (a blow-up detector:
 #       the physical speed is 1e-4 m/s). The flux is printed: at this
 #       near-zero flow it is not Ergun's (see docs/extremes.md, known issue).
+#   (c) ddtVoidfraction on with the tutorials' void-fraction time filter
+#       (voidFractionTimeAveraging 0.01 s): the filter removes the spurious
+#       flow: the flux must be forward and within 0.5-3 of Ergun's (the
+#       filtered d(alpha)/dt still moves it: measured 2.0, against 1.75
+#       with ddt off and -105 unfiltered), particles slower than 5 cm/s.
 if part plug; then
 end=0.06; [ "$long" = 1 ] && end=0.5
-for ddt in off on; do
-    c=$SCRATCH/plug-$ddt
+for variant in off on filtered; do
+    ddt=$variant
+    [ "$variant" = filtered ] && ddt=on
+    c=$SCRATCH/plug-$variant
     channel_case "$c" 0.012 0.004 12 4
     python3 - "$c/plug.txt" "$c/constant/screen.stl" <<'PY'
 import sys
@@ -248,6 +255,7 @@ PY
     foamDictionary -entry walls.stl -add '("constant/screen.stl")' "$props" >/dev/null
     foamDictionary -entry coupling.dragCorrection -add diFelice "$props" >/dev/null
     set_entry "$props" coupling.ddtVoidfraction $ddt
+    [ "$variant" = filtered ] && set_entry "$props" coupling.voidFractionTimeAveraging 0.01
     set_entry "$props" contact.cohesionModel none
     set_entry "$c/constant/g" value "(0 0 0)"    # no settling: the plug fills the height
     inlet_pressure "$c" 1.34e-3
@@ -255,12 +263,12 @@ PY
     set_entry "$c/system/controlDict" writeInterval $end
     set_entry "$c/system/controlDict" deltaT 5e-4
     if run_in "$c" blockMesh && run_in "$c" demPimpleFoam; then
-        ok "plug, ddtVoidfraction $ddt: coupled run through a complete plug at 1 Pa finishes (no NaN: trapFpe is on)"
+        ok "plug, $variant: coupled run through a complete plug at 1 Pa finishes (no NaN: trapFpe is on)"
     else
-        not_ok "plug, ddtVoidfraction $ddt: coupled run through a complete plug" "$(tail -15 "$c/log.demPimpleFoam")"
+        not_ok "plug, $variant: coupled run through a complete plug" "$(tail -15 "$c/log.demPimpleFoam")"
         continue
     fi
-    python3 - "$c" $end $ddt <<'PY' || FAILED=1
+    python3 - "$c" $end $variant <<'PY' || FAILED=1
 import json, math, re, struct, sys
 case, end, ddt = sys.argv[1], sys.argv[2], sys.argv[3]
 log = open(f"{case}/log.demPimpleFoam").read()
@@ -272,9 +280,9 @@ plug = [alpha[j * 12 + i] for j in range(4) for i in range(4, 8)]
 lo, hi = min(a for a, _ in al), max(b for _, b in al)
 # The plug cells: 0.41-0.53 for the lattice as placed (how the sphere planes
 # fall on the cell faces); checked only while the plug stays in place (ddt off).
-in_place = ddt == "on" or (0.40 <= min(plug) and max(plug) <= 0.55)
+in_place = ddt != "off" or (0.40 <= min(plug) and max(plug) <= 0.55)
 ok1 = lo >= 0.3 - 1e-12 and hi <= 1.0 and in_place
-print(f"{'ok' if ok1 else 'not ok'} - plug, ddt {ddt}: alpha in [{lo:.3f}, {hi:.3f}] at every step (bounds [0.3, 1]), plug cells {min(plug):.3f}-{max(plug):.3f}"
+print(f"{'ok' if ok1 else 'not ok'} - plug, {ddt}: alpha in [{lo:.3f}, {hi:.3f}] at every step (bounds [0.3, 1]), plug cells {min(plug):.3f}-{max(plug):.3f}"
       + (" (0.40-0.55 as placed)" if ddt == "off" else ""))
 rows = [l.split() for l in open(f"{case}/postProcessing/flowRateOutlet/0/surfaceFieldValue.dat") if l[0] != "#"]
 q = [float(r[1]) for r in rows[-10:]]
@@ -294,13 +302,18 @@ if ddt == "off":
     print(f"{'ok' if ok2 else 'not ok'} - plug, ddt off: near-zero flow settles at {u:.3e} m/s superficial (last 10 steps within {100 * spread:.1f} %), "
           f"Ergun {u_ergun:.3e} m/s at porosity {eps:.3f}: ratio {u / u_ergun:.2f} (window 0.5-2)")
     vlim = 1e-3
+elif ddt == "filtered":
+    ok2 = 0.5 < u / u_ergun < 3.0
+    print(f"{'ok' if ok2 else 'not ok'} - plug, ddt on, time-filtered void fraction: flux {u:.3e} m/s superficial, forward, "
+          f"{u / u_ergun:.2f} x Ergun (window 0.5-3; unfiltered it is about -100 x), spread {100 * spread:.0f} %")
+    vlim = 0.05
 else:
     ok2 = True
     print(f"# plug, ddt on: outlet flux over the last 10 steps {u:.3e} m/s superficial ({u / u_ergun:.0f} x Ergun, spread {100 * spread:.0f} %): "
           "spurious flow from d(alpha)/dt at near-zero flow (docs/extremes.md)")
     vlim = 1.0
 ok3 = vmax < vlim and n == n0 and "LOST" not in log
-print(f"{'ok' if ok3 else 'not ok'} - plug, ddt {ddt}: bounded, largest particle speed {vmax:.2e} m/s (< {vlim:g}), {n} of {n0} particles kept")
+print(f"{'ok' if ok3 else 'not ok'} - plug, {ddt}: bounded, largest particle speed {vmax:.2e} m/s (< {vlim:g}), {n} of {n0} particles kept")
 sys.exit(0 if ok1 and ok2 and ok3 else 1)
 PY
 done
