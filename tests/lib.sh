@@ -41,6 +41,20 @@ short_orifice_case() {
     )
 }
 
+# The short coupled run of the orifice tutorial several tests look at: to
+# t = 0.02 s, injection from 0.002 s at 5e4 /s (~400-900 particles near the
+# inlet), into $1. Prints the check; returns non-zero when the run failed.
+short_coupled_run() {
+    local case=$1
+    short_orifice_case "$case" 0.02 0.01 0.002 50000
+    if run_in "$case" blockMesh && run_in "$case" demPimpleFoam; then
+        ok "coupled run of orificePlug2D to t = 0.02 s"
+    else
+        not_ok "coupled run of orificePlug2D to t = 0.02 s" "$(tail -20 "$case"/log.* 2>/dev/null)"
+        return 1
+    fi
+}
+
 # Run a program in a case folder, output to log.NAME; returns its exit code.
 run_in() {
     local dir=$1 app=$2; shift 2

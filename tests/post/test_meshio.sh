@@ -13,13 +13,7 @@ if ! "$py" -c 'import meshio' 2>/dev/null; then
 fi
 
 case=$SCRATCH/orifice
-short_orifice_case "$case" 0.02 0.01 0.002 50000
-if run_in "$case" blockMesh && run_in "$case" demPimpleFoam; then
-    ok "coupled run of orificePlug2D to t = 0.02 s"
-else
-    not_ok "coupled run of orificePlug2D to t = 0.02 s" "$(tail -20 "$case"/log.* 2>/dev/null)"
-    finish
-fi
+short_coupled_run "$case" || finish
 
 n_dem=$(awk '!/^#/ {n = $2} END {print n}' "$case/postProcessing/dem/0/dem.dat")
 d=$(foamDictionary -entry particles.diameter -value "$case/constant/demProperties")

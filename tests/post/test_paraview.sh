@@ -11,15 +11,8 @@ if ! command -v pvpython >/dev/null 2>&1; then
     finish
 fi
 
-# 0.02 s: injection from 0.002 s at 5e4 /s gives ~400 particles near the inlet.
 case=$SCRATCH/orifice
-short_orifice_case "$case" 0.02 0.01 0.002 50000
-if run_in "$case" blockMesh && run_in "$case" demPimpleFoam; then
-    ok "coupled run of orificePlug2D to t = 0.02 s"
-else
-    not_ok "coupled run of orificePlug2D to t = 0.02 s" "$(tail -20 "$case"/log.* 2>/dev/null)"
-    finish
-fi
+short_coupled_run "$case" || finish
 
 # Expected figures, each from a source other than the cloud writer.
 n_cells=$(grep -a -o 'nCells:[0-9]*' "$case/constant/polyMesh/owner" | cut -d: -f2)

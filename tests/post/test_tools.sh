@@ -7,13 +7,7 @@ scratch
 tools=$REPO/tools
 
 case=$SCRATCH/orifice
-short_orifice_case "$case" 0.02 0.01 0.002 50000
-if run_in "$case" blockMesh && run_in "$case" demPimpleFoam; then
-    ok "coupled run of orificePlug2D to t = 0.02 s"
-else
-    not_ok "coupled run of orificePlug2D to t = 0.02 s" "$(tail -20 "$case"/log.* 2>/dev/null)"
-    finish
-fi
+short_coupled_run "$case" || finish
 
 # Mean velocity = Q / (0.022 m x 0.0012 m) at the last step, computed here
 # from the plug monitor's fluid flow rate (column 3), which the plot uses,
