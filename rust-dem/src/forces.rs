@@ -20,15 +20,32 @@ pub struct PairOut {
     pub force_j: Vec3,
     /// Torque on the larger index [N m].
     pub torque_j: Vec3,
+    /// Normal damping coefficient the contact asks for [kg/s].
+    pub damping: f64,
 }
 
-const ZERO_OUT: PairOut = PairOut { force_j: Vec3::new(0.0, 0.0, 0.0), torque_j: Vec3::new(0.0, 0.0, 0.0) };
+const ZERO_OUT: PairOut = PairOut { force_j: Vec3::new(0.0, 0.0, 0.0), torque_j: Vec3::new(0.0, 0.0, 0.0), damping: 0.0 };
+
+/// Stability limit of the explicit normal damping, per particle: the sum of
+/// its contacts' gamma_n times dt / m may not exceed this. The damping
+/// forces of a cluster give the velocities the matrix M^-1 C, whose largest
+/// eigenvalue is at most 2 max_i (sum_c gamma_c) / m_i (Gershgorin: C is a
+/// weighted graph Laplacian plus the wall terms); a forward step is stable
+/// for eigenvalue dt < 2. A binary collision of equal particles reaches the
+/// limit only at gamma dt / m* = 2, where the explicit step is unstable
+/// anyway, so ordinary collisions keep the damping they were set; a
+/// particle held in a pile by several strongly damped contacts (Joseph's
+/// e_n = 0.05) gets each scaled down until the sum meets the limit.
+pub(crate) const DAMPING_LIMIT: f64 = 1.0;
 
 /// Per-pair results of one evaluation (scratch owned by the world).
 #[derive(Debug, Default)]
 pub struct PairScratch {
     /// One result per pair of the neighbour list.
     pub out: Vec<PairOut>,
+    /// Per particle: the damping sum being gathered (swapped into
+    /// `Particles::damping` at the end).
+    pub damping: Vec<f64>,
 }
 
 /// Pairs or particles per parallel task: large enough that the task
@@ -66,6 +83,18 @@ pub struct ContactStats {
     pub contacts: usize,
     /// Largest overlap / radius.
     pub max_overlap_ratio: f64,
+    /// Contacts whose normal damping was scaled down by [`DAMPING_LIMIT`].
+    pub damping_limited: usize,
+    /// Largest dt (sum of gamma_n) / m over the particles, before the limit.
+    pub damping_number: f64,
+}
+
+/// Factor on the damping of a particle of mass `m` whose contacts asked for
+/// the damping sum `d` at the last evaluation.
+#[inline]
+fn damping_factor(d: f64, m: f64, dt: f64) -> f64 {
+    let x = d * dt / m;
+    if x > DAMPING_LIMIT { DAMPING_LIMIT / x } else { 1.0 }
 }
 
 /// Compute all forces and torques into `p.force`, `p.torque`. The model
@@ -90,6 +119,13 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
     let n = p.len();
     let n_pairs = list.pi.len();
     scratch.out.resize(n_pairs, ZERO_OUT);
+    scratch.damping.clear();
+    scratch.damping.resize(n, 0.0);
+    if p.damping.len() != n {
+        // A state written before the damping sums were kept.
+        p.damping.clear();
+        p.damping.resize(n, 0.0);
+    }
 
     // Split the pair arrays at the particle-chunk boundaries: the task of
     // particles [c CHUNK, (c + 1) CHUNK) owns their pairs (CSR by the smaller index).
@@ -111,20 +147,24 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
     }
 
     // --- Pass 1: pair contacts, summed at once on the smaller index.
-    let (pos, vel, omega, radius, mass) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass);
+    let (pos, vel, omega, radius, mass, damp) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass, &p.damping);
     let (start, pj) = (&list.start, &list.pj);
+    let dt = inp.dt;
     let pair_stats = p
         .force
         .par_chunks_mut(CHUNK)
         .zip(p.torque.par_chunks_mut(CHUNK))
+        .zip(scratch.damping.par_chunks_mut(CHUNK))
         .zip(hist_chunks.into_par_iter().zip(out_chunks.into_par_iter()))
         .enumerate()
-        .map(|(c, ((force, torque), (hist, out)))| {
-            let mut st = (0usize, 0.0f64);
+        .map(|(c, (((force, torque), dsum), (hist, out)))| {
+            let mut st = (0usize, 0.0f64, 0usize);
             let k0 = start[c * CHUNK] as usize;
-            for (m, (force, torque)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+            for (m, ((force, torque), dsum)) in force.iter_mut().zip(torque.iter_mut()).zip(dsum.iter_mut()).enumerate() {
                 let i = c * CHUNK + m;
                 let (mut fi, mut ti) = (Vec3::zeros(), Vec3::zeros());
+                let mut di = 0.0;
+                let fac_i = damping_factor(damp[i], mass[i], dt);
                 for k in start[i] as usize..start[i + 1] as usize {
                     let (h, o) = (&mut hist[k - k0], &mut out[k - k0]);
                     let j = pj[k] as usize;
@@ -153,19 +193,27 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                         m_eff: mass[i] * mass[j] / (mass[i] + mass[j]),
                         r_i: ri,
                     };
-                    let cf: ContactForce = inp.pp.force::<COH, ROLL>(&g, h, inp.dt);
+                    let fac = fac_i.min(damping_factor(damp[j], mass[j], dt));
+                    let cf: ContactForce = inp.pp.force::<COH, ROLL>(&g, h, dt, fac);
                     fi += cf.force;
                     ti += cf.tangential_torque(&n, ri, overlap) + cf.rolling;
-                    *o = PairOut { force_j: -cf.force, torque_j: cf.tangential_torque(&n, rj, overlap) - cf.rolling };
+                    di += cf.damping_rate;
+                    *o = PairOut {
+                        force_j: -cf.force,
+                        torque_j: cf.tangential_torque(&n, rj, overlap) - cf.rolling,
+                        damping: cf.damping_rate,
+                    };
                     st.0 += 1;
                     st.1 = st.1.max(overlap / ri.min(rj));
+                    st.2 += (fac < 1.0) as usize;
                 }
                 *force = fi;
                 *torque = ti;
+                *dsum = di;
             }
             st
         })
-        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+        .reduce(|| (0, 0.0, 0), |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2));
 
     // --- Pass 2, per particle: body and fluid forces, walls, and the
     // gather of the pair forces on the larger index, in a fixed order.
@@ -178,11 +226,16 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
         .par_chunks_mut(CHUNK)
         .zip(p.torque.par_chunks_mut(CHUNK))
         .zip(list.walls.par_chunks_mut(CHUNK))
+        .zip(scratch.damping.par_chunks_mut(CHUNK))
         .enumerate()
-        .map(|(chunk, ((force, torque), walls))| {
-            let mut st = (0usize, 0.0f64);
-            for (m, ((force, torque), slots)) in force.iter_mut().zip(torque.iter_mut()).zip(walls.iter_mut()).enumerate() {
+        .map(|(chunk, (((force, torque), walls), dsum))| {
+            let mut st = (0usize, 0.0f64, 0usize, 0.0f64);
+            for (m, (((force, torque), slots), dsum)) in
+                force.iter_mut().zip(torque.iter_mut()).zip(walls.iter_mut()).zip(dsum.iter_mut()).enumerate()
+            {
                 let i = chunk * CHUNK + m;
+                let fac = damping_factor(damp[i], mass[i], dt);
+                let mut d = *dsum;
                 let mut f = *force + inp.gravity * mass[i];
                 if fluid_on {
                     let c = cell[i];
@@ -195,18 +248,41 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                     let o = &po[k as usize];
                     f += o.force_j;
                     t += o.torque_j;
+                    d += o.damping;
                 }
-                let (nw, ratio) = wall_contacts::<COH, ROLL>(slots, pos[i], vel[i], omega[i], radius[i], mass[i], inp, &mut f, &mut t);
+                let w = wall_contacts::<COH, ROLL>(slots, pos[i], vel[i], omega[i], radius[i], mass[i], inp, fac, &mut f, &mut t);
                 *force = f;
                 *torque = t;
-                st.0 += nw;
-                st.1 = st.1.max(ratio);
+                d += w.damping;
+                *dsum = d;
+                st.0 += w.contacts;
+                st.1 = st.1.max(w.max_overlap_ratio);
+                if fac < 1.0 {
+                    st.2 += w.contacts;
+                }
+                st.3 = st.3.max(d * dt / mass[i]);
             }
             st
         })
-        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+        .reduce(|| (0, 0.0, 0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2, a.3.max(b.3)));
+    std::mem::swap(&mut p.damping, &mut scratch.damping);
 
-    ContactStats { contacts: pair_stats.0 + wall_stats.0, max_overlap_ratio: pair_stats.1.max(wall_stats.1) }
+    ContactStats {
+        contacts: pair_stats.0 + wall_stats.0,
+        max_overlap_ratio: pair_stats.1.max(wall_stats.1),
+        damping_limited: pair_stats.2 + wall_stats.2,
+        damping_number: wall_stats.3,
+    }
+}
+
+/// What the wall contacts of one particle give besides forces.
+struct WallOut {
+    /// Distinct wall contacts.
+    contacts: usize,
+    /// Largest overlap / radius among them.
+    max_overlap_ratio: f64,
+    /// Sum of their normal damping coefficients [kg/s].
+    damping: f64,
 }
 
 /// Wall contacts of one particle. Neighbouring triangles of one flat face,
@@ -223,11 +299,12 @@ fn wall_contacts<const COH: bool, const ROLL: bool>(
     r: f64,
     m: f64,
     inp: &ForceInputs<'_>,
+    damping_scale: f64,
     f: &mut Vec3,
     t: &mut Vec3,
-) -> (usize, f64) {
+) -> WallOut {
     if slots.is_empty() {
-        return (0, 0.0);
+        return WallOut { contacts: 0, max_overlap_ratio: 0.0, damping: 0.0 };
     }
     // Pass 1: geometry of every candidate.
     for s in slots.iter_mut() {
@@ -271,7 +348,7 @@ fn wall_contacts<const COH: bool, const ROLL: bool>(
         }
     }
     // Pass 3: forces.
-    let (mut n_contacts, mut ratio) = (0, 0.0f64);
+    let (mut n_contacts, mut ratio, mut damping) = (0, 0.0f64, 0.0);
     for s in slots.iter_mut() {
         if s.overlap <= 0.0 {
             s.hist = History::default();
@@ -281,11 +358,12 @@ fn wall_contacts<const COH: bool, const ROLL: bool>(
         let dist = d.norm();
         let n = if dist > 1e-12 * r { d * (1.0 / dist) } else { inp.walls.triangles[s.tri as usize].normal };
         let g = ContactGeometry { normal: n, overlap: s.overlap, v_rel: v + w.cross(&(-n * r)), omega_rel: w, r_eff: r, m_eff: m, r_i: r };
-        let c = inp.pw.force::<COH, ROLL>(&g, &mut s.hist, inp.dt);
+        let c = inp.pw.force::<COH, ROLL>(&g, &mut s.hist, inp.dt, damping_scale);
+        damping += c.damping_rate;
         *f += c.force;
         *t += c.tangential_torque(&n, r, s.overlap) + c.rolling;
         n_contacts += 1;
         ratio = ratio.max(s.overlap / r);
     }
-    (n_contacts, ratio)
+    WallOut { contacts: n_contacts, max_overlap_ratio: ratio, damping }
 }

@@ -142,7 +142,7 @@ impl TimeSeries {
         let mut file = fs::File::create(&path).map_err(|e| io_err(&path, e))?;
         writeln!(
             file,
-            "# rust-dem time series\n# Time\tparticles\tinjected\tremoved\tlost\tcontacts\tkineticEnergy[J]\tmaxOverlapByRadius\tparticleVolume[m3]\tfieldVolume[m3]\tclippedVolume[m3]\tsubSteps"
+            "# rust-dem time series\n# Time\tparticles\tinjected\tremoved\tlost\tcontacts\tkineticEnergy[J]\tmaxOverlapByRadius\tparticleVolume[m3]\tfieldVolume[m3]\tclippedVolume[m3]\tsubSteps\tdampingLimited"
         )
         .map_err(|e| io_err(&path, e))?;
         Ok(TimeSeries { file })
@@ -153,7 +153,7 @@ impl TimeSeries {
         let s = &world.stats;
         writeln!(
             self.file,
-            "{:.9e}\t{}\t{}\t{}\t{}\t{}\t{:.6e}\t{:.4}\t{:.16e}\t{:.16e}\t{:.16e}\t{}",
+            "{:.9e}\t{}\t{}\t{}\t{}\t{}\t{:.6e}\t{:.4}\t{:.16e}\t{:.16e}\t{:.16e}\t{}\t{}",
             world.time,
             world.particles.len(),
             s.injected,
@@ -165,7 +165,8 @@ impl TimeSeries {
             s.volume.particles,
             s.volume.field,
             s.volume.clipped,
-            s.substeps
+            s.substeps,
+            s.damping_limited
         )
         .map_err(|e| DemError::Io(format!("postProcessing/dem: {e}")))
     }

@@ -25,6 +25,11 @@ pub struct Particles {
     pub torque: Vec<Vec3>,
     /// Mesh cell holding the centre.
     pub cell: Vec<usize>,
+    /// Sum of the normal damping coefficients gamma_n of the particle's
+    /// contacts at the last evaluation [kg/s]: sets the damping limit of the
+    /// next one (forces.rs). Empty in states written before it existed.
+    #[serde(default)]
+    pub damping: Vec<f64>,
 }
 
 impl Particles {
@@ -49,6 +54,7 @@ impl Particles {
         self.force.push(Vec3::zeros());
         self.torque.push(Vec3::zeros());
         self.cell.push(cell);
+        self.damping.push(0.0);
     }
 
     /// Remove the particles whose flag is set, keeping the order of the rest.
@@ -70,6 +76,7 @@ impl Particles {
         keep(&mut self.force, remove);
         keep(&mut self.torque, remove);
         keep(&mut self.cell, remove);
+        keep(&mut self.damping, remove);
     }
 
     /// Reorder all arrays: the particle at `order[k]` moves to index k.
@@ -87,6 +94,7 @@ impl Particles {
         apply(&mut self.force, order);
         apply(&mut self.torque, order);
         apply(&mut self.cell, order);
+        apply(&mut self.damping, order);
     }
 
     /// Moment of inertia of particle `i`, solid sphere: I = 2/5 m r^2 [kg m^2].

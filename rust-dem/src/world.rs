@@ -38,6 +38,10 @@ pub struct Stats {
     /// Volume balance of the last void-fraction update.
     #[serde(skip)]
     pub volume: VolumeBalance,
+    /// Contact-steps whose normal damping the stability limit scaled down
+    /// (`forces::DAMPING_LIMIT`), so far.
+    #[serde(default)]
+    pub damping_limited: u64,
 }
 
 /// Overlap / radius at which a run stops (see `World::check_overlap_limit`).
@@ -136,6 +140,7 @@ pub struct World {
     satellites: Vec<Vec3>,
     scratch: PairScratch,
     overlap_warned: bool,
+    damping_warned: bool,
     /// Largest overlap / radius of the latest force evaluation (1 before the
     /// first): a bound on every wall overlap at the positions before a drift.
     last_overlap_ratio: f64,
@@ -216,6 +221,7 @@ impl World {
             satellites: coupling::satellite_points(),
             scratch: PairScratch::default(),
             overlap_warned: false,
+            damping_warned: false,
             last_overlap_ratio: 1.0,
             pool: std::sync::Arc::new(pool),
             pool_small: std::sync::Arc::new(
@@ -829,6 +835,21 @@ impl World {
         lap(&mut self.timers.forces, t0);
         self.stats.contacts = st.contacts;
         self.stats.max_overlap_ratio = self.stats.max_overlap_ratio.max(st.max_overlap_ratio);
+        self.stats.damping_limited += st.damping_limited as u64;
+        if st.damping_limited > 0 && !self.damping_warned {
+            self.damping_warned = true;
+            eprintln!(
+                "rust-dem: warning: at t = {} s the normal damping of {} contacts was scaled down to keep the explicit \
+                 step stable: a particle's contacts sum to gamma_n dt / m = {:.2} (limit {}), as in piles of strongly \
+                 damped contacts (low restitution, lubrication). Those contacts rebound more than the set restitution; \
+                 timeStep deltaT <= {:.3e} s would need no limit at this state. Counted (contact-steps) in column dampingLimited of postProcessing/dem/<start>/dem.dat. Printed once.",
+                self.time,
+                st.damping_limited,
+                st.damping_number,
+                forces::DAMPING_LIMIT,
+                h * forces::DAMPING_LIMIT / st.damping_number
+            );
+        }
         self.last_overlap_ratio = st.max_overlap_ratio;
     }
 

@@ -485,15 +485,16 @@ struct Cluster {
     momentum_drift: f64,
     energy_gain: f64,
     contacts: usize,
+    damping_limited: u64,
 }
 
 /// 27 particles on a 3 x 3 x 3 lattice 1 % apart with small random
 /// velocities (1 mm/s), no gravity, 40 ms: the cluster collapses onto itself.
 /// Energy (kinetic + pair potentials) is tracked when frictionless.
-fn cluster(e_mod: f64, gamma: f64, friction: f64, rolling: f64) -> Cluster {
+fn cluster(e_mod: f64, gamma: f64, friction: f64, rolling: f64, restitution: f64) -> Cluster {
     let f_c = 1.5 * PI * gamma * R;
     let e_star = e_star_pp(e_mod);
-    let text = dict(e_mod, 0.5, friction, &format!("cohesionModel constant; cohesionEnergy {gamma}; rollingFriction {rolling};"), "");
+    let text = dict(e_mod, restitution, friction, &format!("cohesionModel constant; cohesionEnergy {gamma}; rollingFriction {rolling};"), "");
     let mut w = world(&text, Vec3::zeros(), cube(3e-3, 4, ["empty"; 6]));
     let mut rng = Rng(11);
     for k in 0..3 {
@@ -509,7 +510,7 @@ fn cluster(e_mod: f64, gamma: f64, friction: f64, rolling: f64) -> Cluster {
     let p0: Vec3 = w.particles.vel.iter().map(|v| v * m).sum();
     let mut scale: f64 = w.particles.vel.iter().map(|v| m * v.norm()).sum();
     let e0 = cluster_energy(&w, e_star, f_c);
-    let mut c = Cluster { stopped: None, max_overlap: 0.0, momentum_drift: 0.0, energy_gain: f64::MIN, contacts: 0 };
+    let mut c = Cluster { stopped: None, max_overlap: 0.0, momentum_drift: 0.0, energy_gain: f64::MIN, contacts: 0, damping_limited: 0 };
     for _ in 0..400 {
         let r = w.evolve(1e-4);
         assert!(all_finite(&w));
@@ -525,6 +526,7 @@ fn cluster(e_mod: f64, gamma: f64, friction: f64, rolling: f64) -> Cluster {
             c.energy_gain = c.energy_gain.max(cluster_energy(&w, e_star, f_c) - e0);
         }
         c.contacts = w.stats.contacts;
+        c.damping_limited = w.stats.damping_limited;
     }
     assert_eq!(w.stats.lost, 0);
     c
@@ -538,18 +540,19 @@ fn cluster(e_mod: f64, gamma: f64, friction: f64, rolling: f64) -> Cluster {
 ///   sum of m |v| (pair forces are equal and opposite: round-off only);
 ///   frictionless, the energy (kinetic + pair potentials) never rises above
 ///   its start by more than 1e-3 F_C delta_eq (as for the pair).
-/// * gamma = 1 J/m^2 on the paper's E = 1e5 Pa: a pair holds at 0.57 r, but
-///   in a cluster the pull of several neighbours drives contacts deeper
-///   (measured before the guard: 1.64 r, centres 0.36 r apart). The run
-///   stops when an overlap reaches 1.5 radii, with the physics error naming
-///   the pair, and every state finite.
+/// * gamma = 1.6 J/m^2 on the paper's E = 1e5 Pa: a pair holds at 0.78 r,
+///   but in a cluster the pull of several neighbours drives contacts deeper.
+///   The run stops when an overlap reaches 1.5 radii (measured: 1.63 r at
+///   8 ms), with the physics error naming the pair, and every state finite.
+///   (At 1 J/m^2 this cluster reached 1.64 r before the damping limit of
+///   forces.rs, whose lack let the damping pump energy in; with it 1.16 r.)
 #[test]
 fn cohesive_clusters_keep_momentum_and_energy_or_stop_clearly() {
     for (e_mod, gamma) in [(1e5, 0.541), (1e6, 1.0)] {
         let f_c = 1.5 * PI * gamma * R;
         let d_eq = (f_c / (4.0 / 3.0 * e_star_pp(e_mod) * (0.5 * R).sqrt())).powf(2.0 / 3.0);
         for (friction, rolling) in [(0.0, 0.0), (0.3, 0.01)] {
-            let c = cluster(e_mod, gamma, friction, rolling);
+            let c = cluster(e_mod, gamma, friction, rolling, 0.5);
             println!(
                 "cohesive cluster E {e_mod:.0e} Pa, {gamma} J/m2, friction {friction}: largest overlap {:.3} r, momentum drift {:.1e}, \
                  energy gain {:.1e} F_C delta_eq, {} contacts",
@@ -567,11 +570,39 @@ fn cohesive_clusters_keep_momentum_and_energy_or_stop_clearly() {
             assert!(c.contacts >= 20, "the cluster did not collapse: {} contacts", c.contacts);
         }
     }
-    let c = cluster(1e5, 1.0, 0.3, 0.01);
-    let msg = c.stopped.map(|e| e.to_string()).expect("1 J/m2 on 1e5 Pa should stop");
-    println!("cohesive cluster E 1e5 Pa, 1 J/m2: {msg}");
+    let c = cluster(1e5, 1.6, 0.3, 0.01, 0.5);
+    let largest = c.max_overlap / R;
+    let msg = c.stopped.map(|e| e.to_string()).unwrap_or_else(|| panic!("1.6 J/m2 on 1e5 Pa should stop (largest overlap {largest:.3} r)"));
+    println!("cohesive cluster E 1e5 Pa, 1.6 J/m2: {msg}");
     let named = msg.strip_prefix("particles ").and_then(|m| m.split_once(" overlap by ")).is_some_and(|(ids, _)| ids.split(" and ").all(|n| n.parse::<u64>().is_ok()));
     assert!(named && msg.contains("radii") && msg.contains("cohesionEnergy"), "{msg}");
+}
+
+/// The same cluster with the restitution 0.05 that Joseph's lubrication
+/// gives slow contacts (the paper's ice, 0.541 J/m^2, frictionless): each
+/// contact's damping is then gamma dt / m* of order 1 at the step, and a
+/// particle has up to six of them. The explicit damping would pump energy in
+/// (found in a 2,000-particle pile: kinetic energy 1.8e-8 -> 4.9e-7 J over
+/// 0.14 s); the per-particle damping limit (forces::DAMPING_LIMIT) must keep
+/// the energy from rising above its start by more than 1e-3 F_C delta_eq,
+/// the bound of the moderately damped clusters above, and must have acted.
+#[test]
+fn strongly_damped_cohesive_cluster_does_not_gain_energy() {
+    let (e_mod, gamma) = (1e5, 0.541);
+    let f_c = 1.5 * PI * gamma * R;
+    let d_eq = (f_c / (4.0 / 3.0 * e_star_pp(e_mod) * (0.5 * R).sqrt())).powf(2.0 / 3.0);
+    let c = cluster(e_mod, gamma, 0.0, 0.0, 0.05);
+    println!(
+        "cohesive cluster, restitution 0.05: largest overlap {:.3} r, energy gain {:.1e} F_C delta_eq, {} contacts, {} limited contact-steps",
+        c.max_overlap / R,
+        c.energy_gain / (f_c * d_eq),
+        c.contacts,
+        c.damping_limited
+    );
+    assert!(c.stopped.is_none(), "{:?}", c.stopped);
+    assert!(c.energy_gain < 1e-3 * f_c * d_eq, "energy gained {:e} J = {:.2e} F_C delta_eq", c.energy_gain, c.energy_gain / (f_c * d_eq));
+    assert!(c.damping_limited > 0, "the limit never acted: the test does not exercise it");
+    assert!(c.contacts >= 20, "the cluster did not collapse: {} contacts", c.contacts);
 }
 
 /// gamma = 1 J/m^2 on E = 1e4 Pa: Hertz balances the cohesion only at 2.6

@@ -160,6 +160,9 @@ pub struct ContactForce {
     pub rolling: Vec3,
     /// Normal force magnitude without cohesion (repulsive part) [N].
     pub normal_repulsive: f64,
+    /// Normal damping coefficient gamma_n this contact asks for, before any
+    /// limit [kg/s] (summed per particle for the next step's limit).
+    pub damping_rate: f64,
 }
 
 impl ContactForce {
@@ -260,10 +263,18 @@ impl ContactLaw {
     }
 
     /// Contact force on particle i; advances the history `h` by `dt`.
+    /// `damping_scale` (at most 1) multiplies the normal damping: the
+    /// per-particle stability limit of the explicit integration (forces.rs).
     /// `COHESION` and `ROLLING` select at compile time whether those
     /// sub-models run, so a scene pays only for what it switches on.
     #[inline]
-    pub fn force<const COHESION: bool, const ROLLING: bool>(&self, g: &ContactGeometry, h: &mut History, dt: f64) -> ContactForce {
+    pub fn force<const COHESION: bool, const ROLLING: bool>(
+        &self,
+        g: &ContactGeometry,
+        h: &mut History,
+        dt: f64,
+        damping_scale: f64,
+    ) -> ContactForce {
         if h.damping < 0.0 {
             h.damping = self.start_damping(g);
         }
@@ -281,7 +292,8 @@ impl ContactLaw {
         // gamma = c sqrt(S m*); sqrt(S_t m*) = sqrt(S_t / S_n) sqrt(S_n m*),
         // and S_t / S_n is a constant of the law.
         let root = (s_n * g.m_eff).sqrt();
-        let gamma_n = h.damping * root;
+        let gamma_wanted = h.damping * root;
+        let gamma_n = gamma_wanted * damping_scale;
         let gamma_t = self.damping_t * t_by_n * root;
 
         let v_n = g.v_rel.dot(&n);
@@ -323,7 +335,7 @@ impl ContactLaw {
                 rolling = -w * (self.rolling * g.r_eff * f_rep / wn);
             }
         }
-        ContactForce { force, tangential: f_t, rolling, normal_repulsive: f_rep }
+        ContactForce { force, tangential: f_t, rolling, normal_repulsive: f_rep, damping_rate: gamma_wanted }
     }
 }
 
@@ -361,7 +373,7 @@ mod tests {
             m_eff: 1e-7,
             r_i: 2e-4,
         };
-        let f = l.force::<true, false>(&g, &mut History::default(), 1e-6).force.x;
+        let f = l.force::<true, false>(&g, &mut History::default(), 1e-6, 1.0).force.x;
         let fc = 1.5 * PI * 0.5 * 2e-4;
         assert!((f + fc).abs() < 1e-3 * fc, "{f} vs {fc}");
     }
