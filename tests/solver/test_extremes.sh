@@ -48,6 +48,9 @@ EOF
         # cases check the instantaneous mapping and the raw ddt(alpha).
         foamDictionary -entry monitor -remove constant/demProperties >/dev/null
         foamDictionary -entry coupling.voidFractionTimeAveraging -set 0 constant/demProperties >/dev/null
+        # Drag and pressure gradient only (the tutorial adds the paper's lift):
+        # the windows below are for these forces.
+        foamDictionary -entry coupling.forces -set "(drag pressureGradient)" constant/demProperties >/dev/null
     )
 }
 
