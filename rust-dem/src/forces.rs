@@ -46,6 +46,11 @@ pub struct PairScratch {
     /// Per particle: the damping sum being gathered (swapped into
     /// `Particles::damping` at the end).
     pub damping: Vec<f64>,
+    /// Per particle, with fluid forces on: what the fluid receives from it
+    /// at this evaluation, (beta [kg/s], explicit part [N]: the lift plus
+    /// beta (u_p - U_cell), the drag the interpolated velocity adds to the
+    /// cell's implicit part), summed into the cells by the world.
+    pub exchange: Vec<(f64, Vec3)>,
 }
 
 /// Pairs or particles per parallel task: large enough that the task
@@ -221,14 +226,23 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
     let po = &scratch.out;
     let cell = &p.cell;
     let fluid_on = inp.forces.drag || inp.forces.pressure_gradient || inp.forces.lift;
+    scratch.exchange.clear();
+    scratch.exchange.resize(if fluid_on { n } else { 0 }, (0.0, Vec3::zeros()));
+    // Chunks of the exchange output, empty ones when the fluid is off.
+    let mut exchange_chunks: Vec<&mut [(f64, Vec3)]> = if fluid_on {
+        scratch.exchange.chunks_mut(CHUNK).collect()
+    } else {
+        (0..n.div_ceil(CHUNK)).map(|_| <&mut [(f64, Vec3)]>::default()).collect()
+    };
     let wall_stats = p
         .force
         .par_chunks_mut(CHUNK)
         .zip(p.torque.par_chunks_mut(CHUNK))
         .zip(list.walls.par_chunks_mut(CHUNK))
         .zip(scratch.damping.par_chunks_mut(CHUNK))
+        .zip(exchange_chunks.par_iter_mut())
         .enumerate()
-        .map(|(chunk, (((force, torque), walls), dsum))| {
+        .map(|(chunk, ((((force, torque), walls), dsum), exch))| {
             let mut st = (0usize, 0.0f64, 0usize, 0.0f64);
             for (m, (((force, torque), slots), dsum)) in
                 force.iter_mut().zip(torque.iter_mut()).zip(walls.iter_mut()).zip(dsum.iter_mut()).enumerate()
@@ -242,6 +256,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                     let at = fluid::at_particle(&inp.fluid[c], &(pos[i] - inp.centres[c]), inp.forces.interpolate);
                     let fl = fluid::fluid_force(&inp.forces, &at, &vel[i], radius[i], inp.fluid_props);
                     f += fl.pressure + (at.u - vel[i]) * fl.beta + fl.explicit;
+                    exch[m] = (fl.beta, fl.explicit + (at.u - inp.fluid[c].u) * fl.beta);
                 }
                 let mut t = *torque;
                 for &k in &rev[rev_start[i] as usize..rev_start[i + 1] as usize] {

@@ -75,9 +75,20 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
     if s.format != FORMAT {
         return Err(io_err(&path, format!("format '{}' is not '{FORMAT}'", s.format)));
     }
+    let mut p = s.particles;
+    let n = p.len();
+    let lens = [p.pos.len(), p.vel.len(), p.omega.len(), p.radius.len(), p.mass.len(), p.force.len(), p.torque.len(), p.cell.len()];
+    if lens.iter().any(|&l| l != n) {
+        return Err(io_err(&path, format!("not a valid DEM state: the particle arrays differ in length ({n} ids, {lens:?})")));
+    }
+    if p.damping.len() != n {
+        // A state written before the damping sums were kept: they start at
+        // zero, and the damping limit acts from the next force evaluation.
+        p.damping = vec![0.0; n];
+    }
     world.time = s.time;
     world.next_id = s.next_id;
-    world.particles = s.particles;
+    world.particles = p;
     world.contacts = Default::default();
     world.contacts.pending = s.history.into_iter().map(|(a, b, v)| ((a, b), v)).collect();
     world.contacts.restore_build = Some(s.list_build);

@@ -6,7 +6,7 @@ use crate::config::Settings;
 use crate::contact::ContactLaw;
 use crate::coupling::{self, ExchangeSums, VolumeBalance};
 use crate::error::{DemError, Result};
-use crate::fluid::{self, FluidAtParticle, FluidProps};
+use crate::fluid::{FluidAtParticle, FluidProps};
 use crate::guards::{Fastest, Guards};
 use crate::forces::{self, ForceInputs, PairScratch};
 use crate::injection::Injector;
@@ -594,7 +594,7 @@ impl World {
             if exchange {
                 // The velocities the drag of this sub-step was computed with.
                 let t0 = std::time::Instant::now();
-                self.accumulate_exchange(geo);
+                self.accumulate_exchange();
                 lap(&mut self.timers.coupling, t0);
             }
             self.time += h;
@@ -853,22 +853,22 @@ impl World {
         self.last_overlap_ratio = st.max_overlap_ratio;
     }
 
-    fn accumulate_exchange(&mut self, geo: &Geometry) {
-        let forces = self.settings.coupling.forces;
+    /// Add what the particles gave the fluid at the last force evaluation
+    /// (its velocities and cells are the current ones) to the cell sums.
+    fn accumulate_exchange(&mut self) {
         let p = &self.particles;
-        let centres = &geo.mesh.cell_centres;
+        let ex = &self.scratch.exchange;
+        debug_assert_eq!(ex.len(), p.len());
         for i in 0..p.len() {
             let c = p.cell[i];
-            let dx = p.pos[i] - centres[c];
-            let at = fluid::at_particle(&self.fluid[c], &dx, forces.interpolate);
-            let f = fluid::fluid_force(&forces, &at, &p.vel[i], p.radius[i], &self.fluid_props);
-            self.sums.beta[c] += f.beta;
-            self.sums.beta_v[c] += p.vel[i] * f.beta;
+            let (beta, explicit) = ex[i];
+            self.sums.beta[c] += beta;
+            self.sums.beta_v[c] += p.vel[i] * beta;
             // The drag the particle felt, beta (u_p - v), differs from the
-            // implicit part beta (U_cell - v) by beta (u_p - U_cell): that goes
-            // into the explicit force, so the fluid loses exactly what the
+            // implicit part beta (U_cell - v) by beta (u_p - U_cell): that is
+            // in the explicit part, so the fluid loses exactly what the
             // particle gains.
-            self.sums.explicit[c] += f.explicit + (at.u - self.fluid[c].u) * f.beta;
+            self.sums.explicit[c] += explicit;
         }
         self.sums.n_sub += 1;
     }

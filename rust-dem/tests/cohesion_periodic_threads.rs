@@ -600,6 +600,41 @@ fn restart_continues_bit_for_bit() {
     assert_eq!(w.next_id, w2.next_id);
 }
 
+/// Test 5b: a state written before the per-particle damping sums were kept
+/// (`particles.damping` missing from state.json, as in states of earlier
+/// versions) reads, and the run goes on with particles added: the sums
+/// start at zero. Before the read normalised them, the first particle added
+/// made the arrays differ in length and the next neighbour-list build
+/// panicked (index out of bounds).
+#[test]
+fn state_without_damping_sums_reads_and_runs_on() {
+    let dir = std::env::temp_dir().join(format!("rust_dem_old_state_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut w = settling_world(1);
+    for _ in 0..4 {
+        w.evolve(0.5e-3).unwrap();
+    }
+    rust_dem::io::write_state(&w, &dir).unwrap();
+    let path = dir.join("state.json");
+    let mut state: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let removed = state["particles"].as_object_mut().unwrap().remove("damping");
+    assert!(removed.is_some(), "the state has no damping sums to remove: test out of date");
+    std::fs::write(&path, serde_json::to_string(&state).unwrap()).unwrap();
+
+    let mut w2 = world(&settling_dict(1), Vec3::new(0.0, -9.81, 0.0), settling_mesh());
+    rust_dem::io::read_state(&mut w2, &dir).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let n = w2.particles.len();
+    assert_eq!(w2.particles.damping.len(), n);
+    let top = w2.particles.pos.iter().map(|x| x.y).fold(f64::MIN, f64::max);
+    w2.add_particle(Vec3::new(w2.particles.pos[0].x, top + 4.0 * R, w2.particles.pos[0].z), Vec3::zeros()).unwrap();
+    for _ in 0..4 {
+        w2.evolve(0.5e-3).unwrap();
+    }
+    assert_eq!(w2.particles.len(), n + 1);
+    assert_eq!(w2.particles.damping.len(), n + 1);
+}
+
 // ------------------------------------------------------------------ test 6
 
 /// Test 6: a DEM step above the stability limit is refused by World::new
