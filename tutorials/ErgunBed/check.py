@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """ErgunBed check: the bed's pressure drop against the superficial velocity
-U of the inflow ramp (0/U: superficial flow rate Q, U = Q / A), measured as
-experimenters measure Ergun's law, which is a pressure-gradient law for a
-homogeneous bed: between two pressure taps inside the bed, away from the
-distributor plate and the surface.
+U of the inflow (0/U: superficial flow rate Q, U = Q / A; held at 0.002 m/s
+for 0.1 s, then ramped to 0.04 m/s), measured as experimenters measure
+Ergun's law, which is a pressure-gradient law for a homogeneous bed: between
+two pressure taps inside the bed, away from the distributor plate and the
+surface.
 
 Measurements (p is written every step; the outlet is at p = 0 and p has no
 hydrostatic part):
@@ -14,16 +15,20 @@ hydrostatic part):
   and the rows between them, hold the bed's interior (cell void fraction
   0.387-0.389); row 0 holds the looser layer at the plate and row 5 the rough
   surface (the bed is 13.7 mm deep), so the tap difference is set by interior
-  cells only. The interior gradient is (p_low - p_high) / (y_high - y_low).
+  cells only (the face drops between rows 1|2, 2|3 and 3|4). The interior
+  gradient is (p_low - p_high) / (y_high - y_low).
 * the whole bed: the inlet pressure (pInlet) minus the outlet's zero.
 * the particles: the mean height of the particle centres in every written
   <time>/dem/state.json (written every 0.01 s) against the settled bed's
   (bed.txt).
 The pressures move step to step: a satellite point of a particle rattling
 in place crosses a face and d(alpha)/dt makes a pressure spike of either
-sign (+-40 % step to step). They are averaged over time windows; the ramp is
-linear in t and Ergun's law is linear in U to 0.1 % here, so a window's mean
-is compared with the law at the window's mean U.
+sign (+-40 % step to step). They are averaged over windows of 5 ms (10
+steps; U changes by 1.4 % of U_mf in one, and Ergun's law is linear in U to
+0.1 % here, so a window's mean is compared with the law at its mean U).
+The hold lets the bed, settled without fluid, settle under the flow: over
+the first 50 ms after the flow starts it compacts and the drag reads 10-20 %
+above its later value (printed; README).
 
 Targets, from the bed as placed (bed.txt): the interior porosity eps (exact
 sphere volume in the slab from d above the plate to 3 d below the top of the
@@ -37,28 +42,24 @@ and Ergun's minimum fluidisation velocity U_mf, where L G(U_mf, eps) = W/A
 (the same as G(U_mf, eps) = (1 - eps)(rho_p - rho) g).
 
 Pass (issue 4):
-* fixed bed, windows of 20 ms with mean U in 0.3-0.8 U_mf: the interior
-  gradient within 10 % of G(U, eps_t) in every window. 20 ms, not 5: the
-  5 ms windows scatter by about 5 % (one standard deviation, printed) about
-  their fitted line, so the largest of their 22 deviations is about 2.3
-  such deviations even for an exact mean, and the 10 % limit would test the
-  noise; over 20 ms the scatter is half (white noise);
-* fluidised, U >= 1.2 U_mf: the mean whole-bed drop (5 ms windows) within
-  5 % of W/A (the bubbling bed makes it fluctuate; the spread is printed);
+* fixed bed, the windows with U in 0.3-0.8 U_mf: the interior gradient
+  within 10 % of G(U, eps_t) in every window;
+* fluidised, U >= 1.2 U_mf: the mean whole-bed drop within 5 % of W/A (the
+  bubbling bed makes it fluctuate; the spread is printed);
 * onset: the standard experimental U_mf, where the fixed-bed line meets the
   plateau: the line is k U L, k fitted (least squares through the origin)
-  to the interior gradient of the 20 ms windows in 0.3-0.8 U_mf, scaled to
-  the bed height; the plateau is the measured one above. Within 10 % of
-  Ergun's U_mf.
+  to the interior gradient of the fixed-bed windows and scaled to the bed
+  height; the plateau is the measured one above. Within 10 % of Ergun's
+  U_mf.
 Printed as information (no pass criterion):
-* the whole-bed drop against L G(U, eps) (mean ratio and spread, and the
-  former criterion, every 5 ms window within 10 %);
+* the whole-bed drop against L G(U, eps) over 0.3-0.8 U_mf (the former
+  criterion);
 * onset where the interior gradient first reaches (1 - eps_t)(rho_p - rho) g;
 * onset of expansion: where the mean particle height first exceeds the
-  settled bed's by EXPANSION (0.5 %; the fixed bed moves by less than 0.1 %:
-  settling of the surface spheres, then the contacts unloading. At
-  equilibrium a bed's height grows as about U^0.17 above U_mf, so 0.5 % is
-  reached about 3 % above the onset);
+  settled bed's by EXPANSION (0.5 %; below U_mf it moves by less than 0.2 %:
+  compaction during the hold, then the contacts unloading. At equilibrium a
+  bed's height grows as about U^0.17 above U_mf, so 0.5 % is reached about
+  3 % above the onset);
 * onset where the whole-bed drop first reaches 0.95 W/A (the former
   criterion).
 Writes CASE/ergun.csv (5 ms windows: U, whole-bed drop and Ergun's, W/A,
@@ -75,7 +76,7 @@ import sys
 
 case = sys.argv[1] if len(sys.argv) > 1 else "."
 RHO, MU, RHO_P, D, G, A = 10.0, 1.5e-3, 2000.0, 1e-3, 9.81, 0.01 * 0.01
-WINDOW, TAP_WINDOW = 5e-3, 20e-3  # [s] averaging windows (whole bed, taps)
+WINDOW = 5e-3  # [s] averaging window of the pressures
 EXPANSION = 0.005  # rise of the mean particle height that marks expansion
 
 
@@ -139,11 +140,20 @@ if not 0 < y_lo < y_hi < L:
 eps_t = 1 - solids(y_lo, y_hi)
 weight_gradient = (1 - eps_t) * (RHO_P - RHO) * G
 
-ramp = re.search(r"massFlowRate\s+table \(\(0 ([0-9.e+-]+)\) \(([0-9.e+-]+) ([0-9.e+-]+)\)\)", open(path("0/U")).read())
-if not ramp:
-    fail(f"{path('0/U')}: inlet 'massFlowRate table ((0 Q0) (t1 Q1))' not found")
-u0, t1, u1 = float(ramp.group(1)) / A, float(ramp.group(2)), float(ramp.group(3)) / A
-ramp_u = lambda t: u0 + (u1 - u0) * min(t, t1) / t1
+table = re.search(r"massFlowRate\s+table\s*\(((?:\s*\([^()]+\))+)\s*\)", open(path("0/U")).read())
+if not table:
+    fail(f"{path('0/U')}: inlet 'massFlowRate table ((t0 Q0) (t1 Q1) ...)' not found")
+ramp = [(float(t), float(q) / A) for t, q in re.findall(r"\(\s*(\S+)\s+(\S+)\s*\)", table.group(1))]
+
+
+def ramp_u(t):
+    """Superficial velocity [m/s] of the inflow at time t (0/U's table, linear)."""
+    if t <= ramp[0][0]:
+        return ramp[0][1]
+    for (ta, ua), (tb, ub) in zip(ramp, ramp[1:]):
+        if t <= tb:
+            return ua + (ub - ua) * (t - ta) / (tb - ta)
+    return ramp[-1][1]
 
 
 def series(name):
@@ -173,11 +183,11 @@ def windows(values, length):
 
 inlet, low, high = series("pInlet"), series("pTapLow"), series("pTapHigh")
 gradient = {t: (low[t] - high[t]) / (y_hi - y_lo) for t in low if t in high}
-whole5, grad5, grad20 = windows(inlet, WINDOW), windows(gradient, WINDOW), windows(gradient, TAP_WINDOW)
+whole5, grad5 = windows(inlet, WINDOW), windows(gradient, WINDOW)
 in_fixed = lambda u: 0.3 * u_mf <= u <= 0.8 * u_mf
 
 print(f"ErgunBed: {n} spheres, interior porosity {eps:.3f}, bed height {1e3 * L:.2f} mm (highest sphere's top {1e3 * top:.2f} mm), "
-      f"W/A {w_a:.1f} Pa, Ergun U_mf {u_mf:.4f} m/s; ramp {u0:g} -> {u1:g} m/s over {t1:g} s")
+      f"W/A {w_a:.1f} Pa, Ergun U_mf {u_mf:.4f} m/s; inflow U(t) " + ", ".join(f"{u:g} m/s at {t:g} s" for t, u in ramp))
 print(f"taps at {1e3 * y_lo:.2f} and {1e3 * y_hi:.2f} mm, porosity between them {eps_t:.4f}; "
       f"buoyant weight per volume (1 - eps)(rho_p - rho) g = {weight_gradient:.0f} Pa/m")
 failed = False
@@ -190,23 +200,37 @@ def report(ok, what):
 
 
 # Fixed bed: interior gradient against Ergun's.
-fixed = [(u, g) for u, g in grad20 if in_fixed(u)]
+fixed = [(u, g) for u, g in grad5 if in_fixed(u)]
 ratios = [g / ergun_gradient(u, eps_t) for u, g in fixed]
 worst = max((abs(r - 1) for r in ratios), default=1.0)
 k = sum(u * g for u, g in fixed) / sum(u * u for u, _ in fixed) if fixed else 0.0  # fitted slope [Pa s/m2]
 k_ergun = ergun_gradient(u_mf, eps_t) / u_mf
-report(len(fixed) >= 3 and worst < 0.10,
-       f"fixed bed, interior gradient ({len(fixed)} windows of 20 ms, 0.3-0.8 U_mf): within {100 * worst:.1f} % of Ergun (limit 10 %); "
-       f"ratios {' '.join(f'{r:.3f}' for r in ratios)}; fitted line {k / k_ergun:.3f} of Ergun's slope")
-fixed5 = [g / (k * u) - 1 for u, g in grad5 if in_fixed(u)] if k else []
-if fixed5:
-    print(f"  the same in {len(fixed5)} windows of 5 ms: scatter about the fitted line {100 * math.sqrt(sum(x * x for x in fixed5) / len(fixed5)):.1f} % (std), "
-          f"worst {100 * max(abs(g / ergun_gradient(u, eps_t) - 1) for u, g in grad5 if in_fixed(u)):.1f} % off Ergun")
+scatter = math.sqrt(sum((g / (k * u) - 1) ** 2 for u, g in fixed) / len(fixed)) if k else 0.0
+report(len(fixed) >= 10 and worst < 0.10,
+       f"fixed bed, interior gradient ({len(fixed)} windows, 0.3-0.8 U_mf): within {100 * worst:.1f} % of Ergun (limit 10 %); "
+       f"ratios {min(ratios, default=0):.3f}-{max(ratios, default=0):.3f}, fitted line {k / k_ergun:.3f} of Ergun's slope, scatter about it {100 * scatter:.1f} % (std)")
 whole_r = [dp / ergun(u) for u, dp in whole5 if in_fixed(u)]
 if whole_r:
     print(f"  information, not a criterion: the whole-bed drop (inlet) over the same range is {sum(whole_r) / len(whole_r):.3f} of Ergun's L G "
-          f"(range {min(whole_r):.3f}-{max(whole_r):.3f} in {len(whole_r)} windows of 5 ms: the former criterion, within "
-          f"{100 * max(abs(r - 1) for r in whole_r):.1f} %); the plate layer and the rough surface lose drag")
+          f"(ratios {min(whole_r):.3f}-{max(whole_r):.3f}: the former criterion, within {100 * max(abs(r - 1) for r in whole_r):.1f} %); "
+          f"the plate layer and the rough surface lose drag")
+if len(ramp) > 2 and ramp[0][1] == ramp[1][1] and ramp[1][0] >= 0.1:
+    # The hold: the bed, settled without fluid, rattles when the flow starts
+    # and the drag reads high until that has decayed (the kinetic energy of
+    # the particles, postProcessing/dem/0/dem.dat).
+    t_h, g_h = ramp[1][0], ergun_gradient(ramp[0][1], eps_t)
+    spans = [(0.01, 0.05), (t_h - 0.05, t_h)]
+    mean = lambda xs: sum(xs) / len(xs) if xs else float("nan")
+    text = [f"{mean([g for t, g in gradient.items() if a < t <= b]) / g_h:.3f} of Ergun over {1e3 * a:g}-{1e3 * b:g} ms" for a, b in spans]
+    text = [text[0] + ", " + text[1].replace(" of Ergun", "")]
+    f = path("postProcessing", "dem", "0", "dem.dat")
+    if os.path.isfile(f):
+        ke = [tuple(map(float, l.split()[:7:6])) for l in open(f) if l.strip() and not l.startswith("#")]
+        fixed_t = [t for t in gradient if in_fixed(ramp_u(t)) and t > t_h]
+        spans.append((min(fixed_t, default=0), max(fixed_t, default=0)))
+        text.append("the particles' kinetic energy " + ", ".join(f"{mean([e for t, e in ke if a < t <= b]):.1e}" for a, b in spans)
+                    + " J (the last in the fixed-bed windows)")
+    print(f"  information: hold at U = {ramp[0][1]:g} m/s ({ramp[0][1] / u_mf:.2f} U_mf) for {t_h:g} s: the interior gradient is " + "; ".join(text))
 
 # Plateau.
 fluid = [dp for u, dp in whole5 if u >= 1.2 * u_mf]
@@ -233,7 +257,7 @@ def onset_text(u):
 u_a = plateau / (k * L) if k > 0 and fluid else None
 err_a = abs(u_a / u_mf - 1) if u_a else 1.0
 report(u_a is not None and err_a < 0.10, f"onset (fixed-bed line k U L meets the plateau): {onset_text(u_a)} (limit 10 %)")
-print(f"  information: the interior gradient reaches (1 - eps)(rho_p - rho) g at {onset_text(first_crossing(grad20, weight_gradient))}")
+print(f"  information: the interior gradient reaches (1 - eps)(rho_p - rho) g at {onset_text(first_crossing(grad5, weight_gradient))}")
 
 # Onset of expansion, from the particle states.
 h0 = sum(p[1] for p in bed) / n
