@@ -181,6 +181,23 @@ def windows(values, length):
     return out
 
 
+def dem_series(column):
+    """[(t, x)] of one column of the DEM's time series, or [] without it."""
+    f = path("postProcessing", "dem", "0", "dem.dat")
+    if not os.path.isfile(f):
+        return []
+    lines = open(f).read().splitlines()
+    header = next((l.lstrip("# ").split("\t") for l in lines if l.startswith("# Time")), [])
+    if column not in header:
+        fail(f"{f}: no column '{column}' (columns: {', '.join(header)})")
+    i = header.index(column)
+    return [(float(c[0]), float(c[i])) for c in (l.split() for l in lines if l.strip() and not l.startswith("#"))]
+
+
+def mean(xs):
+    return sum(xs) / len(xs) if xs else float("nan")
+
+
 inlet, low, high = series("pInlet"), series("pTapLow"), series("pTapHigh")
 gradient = {t: (low[t] - high[t]) / (y_hi - y_lo) for t in low if t in high}
 whole5, grad5 = windows(inlet, WINDOW), windows(gradient, WINDOW)
@@ -216,21 +233,19 @@ if whole_r:
           f"the plate layer and the rough surface lose drag")
 if len(ramp) > 2 and ramp[0][1] == ramp[1][1] and ramp[1][0] >= 0.1:
     # The hold: the bed, settled without fluid, rattles when the flow starts
-    # and the drag reads high until that has decayed (the kinetic energy of
-    # the particles, postProcessing/dem/0/dem.dat).
-    t_h, g_h = ramp[1][0], ergun_gradient(ramp[0][1], eps_t)
+    # and its drag reads high until that has decayed.
+    t_h, u_h = ramp[1][0], ramp[0][1]
     spans = [(0.01, 0.05), (t_h - 0.05, t_h)]
-    mean = lambda xs: sum(xs) / len(xs) if xs else float("nan")
-    text = [f"{mean([g for t, g in gradient.items() if a < t <= b]) / g_h:.3f} of Ergun over {1e3 * a:g}-{1e3 * b:g} ms" for a, b in spans]
-    text = [text[0] + ", " + text[1].replace(" of Ergun", "")]
-    f = path("postProcessing", "dem", "0", "dem.dat")
-    if os.path.isfile(f):
-        ke = [tuple(map(float, l.split()[:7:6])) for l in open(f) if l.strip() and not l.startswith("#")]
-        fixed_t = [t for t in gradient if in_fixed(ramp_u(t)) and t > t_h]
+    ratio = [mean([g for t, g in gradient.items() if a < t <= b]) / ergun_gradient(u_h, eps_t) for a, b in spans]
+    text = (f"hold at U = {u_h:g} m/s ({u_h / u_mf:.2f} U_mf) for {t_h:g} s: the interior gradient is {ratio[0]:.3f} of Ergun "
+            f"over 10-50 ms, {ratio[1]:.3f} over its last 50 ms")
+    energy = dem_series("kineticEnergy[J]")
+    if energy:
+        fixed_t = [t for t in gradient if t > t_h and in_fixed(ramp_u(t))]
         spans.append((min(fixed_t, default=0), max(fixed_t, default=0)))
-        text.append("the particles' kinetic energy " + ", ".join(f"{mean([e for t, e in ke if a < t <= b]):.1e}" for a, b in spans)
-                    + " J (the last in the fixed-bed windows)")
-    print(f"  information: hold at U = {ramp[0][1]:g} m/s ({ramp[0][1] / u_mf:.2f} U_mf) for {t_h:g} s: the interior gradient is " + "; ".join(text))
+        text += "; the particles' kinetic energy " + ", ".join(f"{mean([e for t, e in energy if a < t <= b]):.1e}" for a, b in spans) + \
+            " J (the last in the fixed-bed windows)"
+    print("  information: " + text)
 
 # Plateau.
 fluid = [dp for u, dp in whole5 if u >= 1.2 * u_mf]
