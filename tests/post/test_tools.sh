@@ -31,6 +31,20 @@ else
     not_ok "without the monitor, plotMeanVelocity plots the outlet Q/A (end: $want m/s)" "$out"
 fi
 mv "$case/plugMonitor.away" "$case/postProcessing/plugMonitor"
+# The blockage time of summary.json counts from the injection start (here
+# injection { startTime } of the short run): marked at their sum.
+summary=$case/postProcessing/plugMonitor/summary.json
+cp "$summary" "$SCRATCH/summary.keep" 2>/dev/null
+inj=$(foamDictionary -entry injection.startTime -value "$case/constant/demProperties" 2>/dev/null)
+echo '{"blocked": true, "blockageTime": 0.015, "time": 1}' > "$summary"
+out=$(plotted)
+want=$(python3 -c "print(f'{${inj:-nan} + 0.015:g}')")
+if grep -q "blocked 0.015 s after the injection start, marked at t = $want s" <<< "$out"; then
+    ok "plotMeanVelocity marks the blockage of summary.json at injection start + blockage time (t = $want s)"
+else
+    not_ok "plotMeanVelocity marks the blockage at injection start ($inj s) + 0.015 s" "$out"
+fi
+if [ -f "$SCRATCH/summary.keep" ]; then mv "$SCRATCH/summary.keep" "$summary"; else rm -f "$summary"; fi
 
 if ! command -v pvpython >/dev/null 2>&1 || ! command -v xvfb-run >/dev/null 2>&1; then
     not_ok "pvpython and xvfb-run found" "install python3-paraview, xvfb and xauth (./Allwmake does)"
