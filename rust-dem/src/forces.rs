@@ -92,6 +92,10 @@ pub struct ContactStats {
     pub damping_limited: usize,
     /// Largest dt (sum of gamma_n) / m over the particles, before the limit.
     pub damping_number: f64,
+    /// Largest gamma_n dt / m* of a single contact, before the limit: above
+    /// 1 the explicit step overshoots the damping within one step, and the
+    /// contact rebounds more than its set restitution.
+    pub contact_damping: f64,
 }
 
 /// Factor on the damping of a particle of mass `m` whose contacts asked for
@@ -163,7 +167,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
         .zip(hist_chunks.into_par_iter().zip(out_chunks.into_par_iter()))
         .enumerate()
         .map(|(c, (((force, torque), dsum), (hist, out)))| {
-            let mut st = (0usize, 0.0f64, 0usize);
+            let mut st = (0usize, 0.0f64, 0usize, 0.0f64);
             let k0 = start[c * CHUNK] as usize;
             for (m, ((force, torque), dsum)) in force.iter_mut().zip(torque.iter_mut()).zip(dsum.iter_mut()).enumerate() {
                 let i = c * CHUNK + m;
@@ -211,6 +215,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                     st.0 += 1;
                     st.1 = st.1.max(overlap / ri.min(rj));
                     st.2 += (fac < 1.0) as usize;
+                    st.3 = st.3.max(cf.damping_rate * dt / g.m_eff);
                 }
                 *force = fi;
                 *torque = ti;
@@ -218,7 +223,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
             }
             st
         })
-        .reduce(|| (0, 0.0, 0), |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2));
+        .reduce(|| (0, 0.0, 0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2, a.3.max(b.3)));
 
     // --- Pass 2, per particle: body and fluid forces, walls, and the
     // gather of the pair forces on the larger index, in a fixed order.
@@ -243,7 +248,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
         .zip(exchange_chunks.par_iter_mut())
         .enumerate()
         .map(|(chunk, ((((force, torque), walls), dsum), exch))| {
-            let mut st = (0usize, 0.0f64, 0usize, 0.0f64);
+            let mut st = (0usize, 0.0f64, 0usize, 0.0f64, 0.0f64);
             for (m, (((force, torque), slots), dsum)) in
                 force.iter_mut().zip(torque.iter_mut()).zip(walls.iter_mut()).zip(dsum.iter_mut()).enumerate()
             {
@@ -276,10 +281,11 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                     st.2 += w.contacts;
                 }
                 st.3 = st.3.max(d * dt / mass[i]);
+                st.4 = st.4.max(w.max_contact_damping);
             }
             st
         })
-        .reduce(|| (0, 0.0, 0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2, a.3.max(b.3)));
+        .reduce(|| (0, 0.0, 0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2, a.3.max(b.3), a.4.max(b.4)));
     std::mem::swap(&mut p.damping, &mut scratch.damping);
 
     ContactStats {
@@ -287,6 +293,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
         max_overlap_ratio: pair_stats.1.max(wall_stats.1),
         damping_limited: pair_stats.2 + wall_stats.2,
         damping_number: wall_stats.3,
+        contact_damping: pair_stats.3.max(wall_stats.4),
     }
 }
 
@@ -298,6 +305,8 @@ struct WallOut {
     max_overlap_ratio: f64,
     /// Sum of their normal damping coefficients [kg/s].
     damping: f64,
+    /// Largest gamma_n dt / m among them.
+    max_contact_damping: f64,
 }
 
 /// Wall contacts of one particle. Neighbouring triangles of one flat face,
@@ -319,7 +328,7 @@ fn wall_contacts<const COH: bool, const ROLL: bool>(
     t: &mut Vec3,
 ) -> WallOut {
     if slots.is_empty() {
-        return WallOut { contacts: 0, max_overlap_ratio: 0.0, damping: 0.0 };
+        return WallOut { contacts: 0, max_overlap_ratio: 0.0, damping: 0.0, max_contact_damping: 0.0 };
     }
     // Pass 1: geometry of every candidate.
     for s in slots.iter_mut() {
@@ -363,7 +372,7 @@ fn wall_contacts<const COH: bool, const ROLL: bool>(
         }
     }
     // Pass 3: forces.
-    let (mut n_contacts, mut ratio, mut damping) = (0, 0.0f64, 0.0);
+    let (mut n_contacts, mut ratio, mut damping, mut max_d) = (0, 0.0f64, 0.0, 0.0f64);
     for s in slots.iter_mut() {
         if s.overlap <= 0.0 {
             s.hist = History::default();
@@ -375,10 +384,11 @@ fn wall_contacts<const COH: bool, const ROLL: bool>(
         let g = ContactGeometry { normal: n, overlap: s.overlap, v_rel: v + w.cross(&(-n * r)), omega_rel: w, r_eff: r, m_eff: m, r_i: r };
         let c = inp.pw.force::<COH, ROLL>(&g, &mut s.hist, inp.dt, damping_scale);
         damping += c.damping_rate;
+        max_d = max_d.max(c.damping_rate * inp.dt / m);
         *f += c.force;
         *t += c.tangential_torque(&n, r, s.overlap) + c.rolling;
         n_contacts += 1;
         ratio = ratio.max(s.overlap / r);
     }
-    WallOut { contacts: n_contacts, max_overlap_ratio: ratio, damping }
+    WallOut { contacts: n_contacts, max_overlap_ratio: ratio, damping, max_contact_damping: max_d }
 }

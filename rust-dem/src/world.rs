@@ -141,6 +141,10 @@ pub struct World {
     scratch: PairScratch,
     overlap_warned: bool,
     damping_warned: bool,
+    overdamped_warned: bool,
+    /// Largest gamma_n dt / m* of any contact so far (see
+    /// `forces::ContactStats::contact_damping`; above 1 it is warned).
+    pub max_contact_damping: f64,
     /// Largest overlap / radius of the latest force evaluation (1 before the
     /// first): a bound on every wall overlap at the positions before a drift.
     last_overlap_ratio: f64,
@@ -222,6 +226,8 @@ impl World {
             scratch: PairScratch::default(),
             overlap_warned: false,
             damping_warned: false,
+            overdamped_warned: false,
+            max_contact_damping: 0.0,
             last_overlap_ratio: 1.0,
             pool: std::sync::Arc::new(pool),
             pool_small: std::sync::Arc::new(
@@ -836,6 +842,22 @@ impl World {
         self.stats.contacts = st.contacts;
         self.stats.max_overlap_ratio = self.stats.max_overlap_ratio.max(st.max_overlap_ratio);
         self.stats.damping_limited += st.damping_limited as u64;
+        if h > 0.0 {
+            self.max_contact_damping = self.max_contact_damping.max(st.contact_damping);
+        }
+        if st.contact_damping > 1.0 && !self.overdamped_warned && h > 0.0 {
+            self.overdamped_warned = true;
+            eprintln!(
+                "rust-dem: warning: at t = {} s a contact's normal damping is gamma_n dt / m* = {:.2}: the damping \
+                 time is shorter than the DEM step, the explicit step overshoots it, and such contacts do not rebound \
+                 with the set restitution (a head-on pair of the paper's ice set to e_n 0.05 rebounds at 0.033 at \
+                 0.2 m/s and at 0.28 at 2 m/s at the default step). Measure it with 'rust-dem impact CASE --speed V'; timeStep deltaT <= {:.3e} s \
+                 resolves this contact. Printed once.",
+                self.time,
+                st.contact_damping,
+                h / st.contact_damping
+            );
+        }
         if st.damping_limited > 0 && !self.damping_warned {
             self.damping_warned = true;
             eprintln!(
@@ -859,11 +881,9 @@ impl World {
         let p = &self.particles;
         let ex = &self.scratch.exchange;
         debug_assert_eq!(ex.len(), p.len());
-        for i in 0..p.len() {
-            let c = p.cell[i];
-            let (beta, explicit) = ex[i];
+        for ((&c, v), &(beta, explicit)) in p.cell.iter().zip(&p.vel).zip(ex) {
             self.sums.beta[c] += beta;
-            self.sums.beta_v[c] += p.vel[i] * beta;
+            self.sums.beta_v[c] += v * beta;
             // The drag the particle felt, beta (u_p - v), differs from the
             // implicit part beta (U_cell - v) by beta (u_p - U_cell): that is
             // in the explicit part, so the fluid loses exactly what the
