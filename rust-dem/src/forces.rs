@@ -98,6 +98,33 @@ pub struct ContactStats {
     pub contact_damping: f64,
 }
 
+/// What one task of a pass counts; merged over the tasks.
+#[derive(Debug, Clone, Copy, Default)]
+struct Tally {
+    /// Contacts.
+    contacts: usize,
+    /// Largest overlap / radius.
+    max_overlap_ratio: f64,
+    /// Contacts whose damping was scaled down.
+    limited: usize,
+    /// Largest dt (sum of gamma_n) / m of a particle.
+    damping_number: f64,
+    /// Largest gamma_n dt / m* of a contact.
+    contact_damping: f64,
+}
+
+impl Tally {
+    fn merge(self, o: Tally) -> Tally {
+        Tally {
+            contacts: self.contacts + o.contacts,
+            max_overlap_ratio: self.max_overlap_ratio.max(o.max_overlap_ratio),
+            limited: self.limited + o.limited,
+            damping_number: self.damping_number.max(o.damping_number),
+            contact_damping: self.contact_damping.max(o.contact_damping),
+        }
+    }
+}
+
 /// Factor on the damping of a particle of mass `m` whose contacts asked for
 /// the damping sum `d` at the last evaluation.
 #[inline]
@@ -167,7 +194,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
         .zip(hist_chunks.into_par_iter().zip(out_chunks.into_par_iter()))
         .enumerate()
         .map(|(c, (((force, torque), dsum), (hist, out)))| {
-            let mut st = (0usize, 0.0f64, 0usize, 0.0f64);
+            let mut st = Tally::default();
             let k0 = start[c * CHUNK] as usize;
             for (m, ((force, torque), dsum)) in force.iter_mut().zip(torque.iter_mut()).zip(dsum.iter_mut()).enumerate() {
                 let i = c * CHUNK + m;
@@ -212,10 +239,10 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                         torque_j: cf.tangential_torque(&n, rj, overlap) - cf.rolling,
                         damping: cf.damping_rate,
                     };
-                    st.0 += 1;
-                    st.1 = st.1.max(overlap / ri.min(rj));
-                    st.2 += (fac < 1.0) as usize;
-                    st.3 = st.3.max(cf.damping_rate * dt / g.m_eff);
+                    st.contacts += 1;
+                    st.max_overlap_ratio = st.max_overlap_ratio.max(overlap / ri.min(rj));
+                    st.limited += (fac < 1.0) as usize;
+                    st.contact_damping = st.contact_damping.max(cf.damping_rate * dt / g.m_eff);
                 }
                 *force = fi;
                 *torque = ti;
@@ -223,7 +250,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
             }
             st
         })
-        .reduce(|| (0, 0.0, 0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2, a.3.max(b.3)));
+        .reduce(Tally::default, Tally::merge);
 
     // --- Pass 2, per particle: body and fluid forces, walls, and the
     // gather of the pair forces on the larger index, in a fixed order.
@@ -248,7 +275,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
         .zip(exchange_chunks.par_iter_mut())
         .enumerate()
         .map(|(chunk, ((((force, torque), walls), dsum), exch))| {
-            let mut st = (0usize, 0.0f64, 0usize, 0.0f64, 0.0f64);
+            let mut st = Tally::default();
             for (m, (((force, torque), slots), dsum)) in
                 force.iter_mut().zip(torque.iter_mut()).zip(walls.iter_mut()).zip(dsum.iter_mut()).enumerate()
             {
@@ -275,25 +302,26 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                 *torque = t;
                 d += w.damping;
                 *dsum = d;
-                st.0 += w.contacts;
-                st.1 = st.1.max(w.max_overlap_ratio);
+                st.contacts += w.contacts;
+                st.max_overlap_ratio = st.max_overlap_ratio.max(w.max_overlap_ratio);
                 if fac < 1.0 {
-                    st.2 += w.contacts;
+                    st.limited += w.contacts;
                 }
-                st.3 = st.3.max(d * dt / mass[i]);
-                st.4 = st.4.max(w.max_contact_damping);
+                st.damping_number = st.damping_number.max(d * dt / mass[i]);
+                st.contact_damping = st.contact_damping.max(w.max_contact_damping);
             }
             st
         })
-        .reduce(|| (0, 0.0, 0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2, a.3.max(b.3), a.4.max(b.4)));
+        .reduce(Tally::default, Tally::merge);
     std::mem::swap(&mut p.damping, &mut scratch.damping);
 
+    let all = pair_stats.merge(wall_stats);
     ContactStats {
-        contacts: pair_stats.0 + wall_stats.0,
-        max_overlap_ratio: pair_stats.1.max(wall_stats.1),
-        damping_limited: pair_stats.2 + wall_stats.2,
-        damping_number: wall_stats.3,
-        contact_damping: pair_stats.3.max(wall_stats.4),
+        contacts: all.contacts,
+        max_overlap_ratio: all.max_overlap_ratio,
+        damping_limited: all.limited,
+        damping_number: all.damping_number,
+        contact_damping: all.contact_damping,
     }
 }
 
