@@ -157,11 +157,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
     scratch.out.resize(n_pairs, ZERO_OUT);
     scratch.damping.clear();
     scratch.damping.resize(n, 0.0);
-    if p.damping.len() != n {
-        // A state written before the damping sums were kept.
-        p.damping.clear();
-        p.damping.resize(n, 0.0);
-    }
+    debug_assert_eq!(p.damping.len(), n, "damping sums out of step with the particles (io::read_state normalises old states)");
 
     // Split the pair arrays at the particle-chunk boundaries: the task of
     // particles [c CHUNK, (c + 1) CHUNK) owns their pairs (CSR by the smaller index).
