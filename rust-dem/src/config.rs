@@ -294,7 +294,7 @@ impl OutputProps {
         };
         d.check_keys(&["vtk", "cloud", "cloudName"])?;
         let name = d.word_or("cloudName", Self::DEFAULT_CLOUD_NAME)?;
-        if let Err(why) = crate::cloud::check_name(&name) {
+        if let Err(why) = crate::io::cloud::check_name(&name) {
             return Err(DemError::Input(format!(
                 "{}, dictionary '{}': 'cloudName {}' is not a valid cloud name: {}. It becomes the folder \
                  <time>/lagrangian/<cloudName>, e.g. 'cloudName {};'",

@@ -10,7 +10,7 @@
 use crate::error::DemError;
 use crate::io::{self, TimeSeries};
 use crate::monitor::{FlowSample, PlugMonitor};
-use crate::mesh::{FoamMesh, Patch};
+use crate::geometry::mesh::{FoamMesh, Patch};
 use crate::world::{Exchange, World};
 use crate::Vec3;
 use std::cell::RefCell;

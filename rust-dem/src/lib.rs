@@ -7,32 +7,39 @@
 //!   exchange fields;
 //! * from Rust and the `rust-dem` command line (`rust-dem check CASE`).
 //!
-//! The stages of one DEM step each live in their own module (style: broad
-//! phase, narrow phase, contact forces, fluid forces, integrator); [`world`]
-//! only puts them in order.
+//! The stages of one DEM step each live in their own module: [`insertion`],
+//! [`integration`], [`broad_phase`], [`narrow_phase`], [`contact`] (one file
+//! per sub-model), [`fluid_forces`], [`forces`] (the force pass that puts
+//! narrow phase, contact laws and fluid forces together), [`coupling`]
+//! (void fraction and exchange sums), [`diagnostics`]; [`world`] holds the
+//! state and only puts the stages in order (docs/architecture.md).
 //!
 //! Units are SI throughout: m, s, kg, N, Pa.
 
-pub mod cloud;
-pub mod config;
+// Stages of a step, in the order the world calls them.
+pub mod insertion;
+pub mod integration;
+pub mod broad_phase;
+pub mod narrow_phase;
 pub mod contact;
+pub mod fluid_forces;
+pub mod forces;
 pub mod coupling;
+pub mod diagnostics;
+
+// State and what it lives in.
+pub mod geometry;
+pub mod particles;
+pub mod world;
+
+// Settings, files, the plug monitor, the C ABI.
+pub mod config;
 pub mod dict;
 pub mod error;
 pub mod ffi;
-pub mod fluid;
-pub mod guards;
-pub mod forces;
-pub mod injection;
 pub mod io;
-pub mod mesh;
 pub mod monitor;
-pub mod neighbour;
-pub mod particles;
-pub mod polymesh;
 pub mod rng;
-pub mod walls;
-pub mod world;
 
 /// Three-component vector of `f64` used for every position, velocity and force.
 pub type Vec3 = nalgebra::Vector3<f64>;

@@ -21,7 +21,8 @@
 use rust_dem::dict::Dict;
 use rust_dem::error::{DemError, Result};
 use rust_dem::io::{self, TimeSeries};
-use rust_dem::{World, polymesh};
+use rust_dem::World;
+use rust_dem::geometry::polymesh;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -181,7 +182,7 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
 /// captured (cohesion) and its restitution is 0.
 fn impact(case: &Path, speed: f64, pair: bool) -> Result<()> {
     use rust_dem::Vec3;
-    use rust_dem::mesh::FoamMesh;
+    use rust_dem::geometry::mesh::FoamMesh;
     let mut s = rust_dem::config::Settings::read_case(case)?;
     s.injection = None;
     s.initial_particles = None;

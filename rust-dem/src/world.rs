@@ -1,102 +1,67 @@
-//! The DEM world: state (particles, walls, contact history, coupling sums)
-//! and the one `evolve` function that puts the stages of a step in order.
+//! The DEM world: the state of one simulation (particles, walls, contacts
+//! with their history, the fluid sample, the coupling sums) and the one
+//! `step` that puts the stages in order (docs/architecture.md):
+//!
+//! insertion -> [integration (kick, drift) -> cell location -> broad phase
+//! -> narrow phase + contact and fluid forces -> exchange sums] per
+//! sub-step -> integration (last half kick) -> cell location, removal ->
+//! void fraction.
+//!
+//! Each stage lives in its own module; this file only holds the state and
+//! calls them.
 
 use crate::Vec3;
+use crate::broad_phase::{NeighbourList, Periodicity};
 use crate::config::Settings;
-use crate::contact::ContactLaw;
-use crate::coupling::{self, ExchangeSums, VolumeBalance};
+use crate::contact::{ContactLaw, ContactLaws};
+use crate::coupling::{self, CouplingFields};
+use crate::diagnostics::timers::lap;
+use crate::diagnostics::{Guards, Warnings, overlap};
 use crate::error::{DemError, Result};
-use crate::fluid::{FluidAtParticle, FluidProps};
-use crate::guards::{Fastest, Guards};
+use crate::fluid_forces::{FluidSample, interpolation};
 use crate::forces::{self, ForceInputs, PairScratch};
-use crate::injection::Injector;
-use crate::mesh::{FoamMesh, Location};
-use crate::neighbour::{NeighbourList, Periodicity};
+use crate::geometry::{FoamMesh, Geometry, Walls};
+use crate::insertion::{Injector, particle_file};
+use crate::integration::{PAR_MIN, cells, verlet};
 use crate::particles::Particles;
-use crate::walls::Walls;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-/// Running totals and the figures of the last step.
-#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
-pub struct Stats {
-    /// Particles injected so far.
-    pub injected: u64,
-    /// Particles removed through outlet patches so far.
-    pub removed: u64,
-    /// Particles that left through a wall (tunnelled) and were removed; should stay 0.
-    pub lost: u64,
-    /// Contacts (pairs and walls) at the end of the last step.
-    #[serde(skip)]
-    pub contacts: usize,
-    /// Largest overlap / radius in the last CFD step.
-    #[serde(skip)]
-    pub max_overlap_ratio: f64,
-    /// Sub-steps of the last CFD step.
-    #[serde(skip)]
-    pub substeps: usize,
-    /// Volume balance of the last void-fraction update.
-    #[serde(skip)]
-    pub volume: VolumeBalance,
-    /// Contact-steps whose normal damping the stability limit scaled down
-    /// (`forces::DAMPING_LIMIT`), so far.
-    #[serde(default)]
-    pub damping_limited: u64,
-}
-
-/// Overlap / radius at which a run stops (see `World::check_overlap_limit`).
-const OVERLAP_LIMIT: f64 = 1.5;
+pub use crate::coupling::Exchange;
+pub use crate::diagnostics::{StageTimers, Stats};
 
 /// Below this many particles a step runs on one thread.
 const SMALL_SCENE: usize = 2000;
 
-/// Smallest number of particles per parallel task in the cheap per-particle
-/// loops (so that task overhead stays negligible).
-const PAR_MIN: usize = 4096;
-
-/// Wall time spent in each stage of the step [s], summed over the run.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct StageTimers {
-    /// Neighbour-list builds (sorting, cell list, history transfer).
-    pub neighbour_list: f64,
-    /// Contact, fluid and body forces.
-    pub forces: f64,
-    /// Velocity and position updates.
-    pub integrate: f64,
-    /// Finding cells, removal at outlets.
-    pub locate: f64,
-    /// Void fraction and momentum exchange sums.
-    pub coupling: f64,
-    /// Insertion.
-    pub insertion: f64,
+/// The world's threads: a pool of the configured size and a one-thread
+/// pool for small scenes, where waking more threads costs more than it saves.
+struct Pools {
+    large: Arc<rayon::ThreadPool>,
+    small: Arc<rayon::ThreadPool>,
 }
 
-/// The wall triangle (lowest index) the centre path `p0` -> `p1` of a
-/// particle of radius `r` crosses, given its wall contacts at `p0` (`slots`,
-/// when the neighbour list is current). A path up to the radius can only
-/// cross a wall the particle overlaps by r - |p1 - p0| or more, one of its
-/// contacts; a longer one (or no list) searches the wall bins. Rarely
-/// called: kept out of line so that the drift loop stays small.
-#[inline(never)]
-fn wall_crossed(walls: &Walls, slots: Option<&[crate::neighbour::WallSlot]>, p0: &Vec3, p1: &Vec3, r: f64) -> Option<usize> {
-    let d = (p1 - p0).norm();
-    match slots {
-        Some(slots) if d <= r => slots
-            .iter()
-            .filter(|s| s.overlap > 0.0 && s.overlap >= r - d)
-            .map(|s| s.tri as usize)
-            .filter(|&t| walls.triangles[t].crossed_by(p0, p1))
-            .min(),
-        _ => walls.crossing(p0, p1),
+impl Pools {
+    /// `threads` DEM threads (0: rayon's default, from RAYON_NUM_THREADS or
+    /// the cores).
+    fn new(threads: usize) -> Result<Pools> {
+        let large = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|k| format!("rust-dem-{k}"))
+            .build()
+            .map_err(|e| DemError::Input(format!("cannot start {threads} DEM threads: {e}")))?;
+        let small = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .thread_name(|_| "rust-dem-s".into())
+            .build()
+            .map_err(|e| DemError::Input(format!("cannot start a DEM thread: {e}")))?;
+        Ok(Pools { large: Arc::new(large), small: Arc::new(small) })
     }
-}
 
-/// Adds the time since `start` to `slot` and returns now.
-#[inline]
-fn lap(slot: &mut f64, start: std::time::Instant) -> std::time::Instant {
-    let now = std::time::Instant::now();
-    *slot += (now - start).as_secs_f64();
-    now
+    /// The pool for a scene of `n` particles.
+    fn for_scene(&self, n: usize) -> Arc<rayon::ThreadPool> {
+        if n < SMALL_SCENE { self.small.clone() } else { self.large.clone() }
+    }
 }
 
 /// Everything one DEM simulation owns.
@@ -109,71 +74,45 @@ pub struct World {
     pub particles: Particles,
     /// Simulated time [s].
     pub time: f64,
-    /// Statistics.
-    pub stats: Stats,
-    /// Neighbour list with the contact histories.
-    pub contacts: NeighbourList,
-    /// Time per stage.
-    pub timers: StageTimers,
     /// Next particle id.
     pub next_id: u64,
-    /// Injector, if injection is on.
-    pub injector: Option<Injector>,
     /// DEM step limit [s].
     pub dem_dt: f64,
+    /// Broad phase: the neighbour list with the contact histories.
+    pub contacts: NeighbourList,
+    /// Injector, if injection is on.
+    pub injector: Option<Injector>,
     /// Map the particle volume to the void fraction after each step (a
     /// DEM-only run with no consumer of the field switches it off).
     pub void_fraction_on: bool,
     /// Plug-monitor state (reference velocity, blockage), kept in the
     /// restart state.
     pub monitor_state: Option<crate::monitor::MonitorState>,
+    /// Statistics.
+    pub stats: Stats,
+    /// Time per stage.
+    pub timers: StageTimers,
     /// Run-time checks of the step (contact time, displacement, tunnelling).
     pub guards: Guards,
-    geometry: Option<Geometry>,
-    laws: (ContactLaw, ContactLaw),
-    gravity: Vec3,
-    fluid_props: FluidProps,
-    fluid: Vec<FluidAtParticle>,
-    sums: ExchangeSums,
-    solid: Vec<f64>,
-    alpha: Vec<f64>,
-    satellites: Vec<Vec3>,
-    scratch: PairScratch,
-    overlap_warned: bool,
-    damping_warned: bool,
-    overdamped_warned: bool,
     /// Largest gamma_n dt / m* of any contact so far (see
     /// `forces::ContactStats::contact_damping`; above 1 it is warned).
     pub max_contact_damping: f64,
+    /// Mesh, walls, periodic box (once the mesh is set).
+    geometry: Option<Geometry>,
+    /// Contact laws of pairs and walls.
+    laws: ContactLaws,
+    /// The fluid of the current CFD step.
+    fluid: FluidSample,
+    /// Void fraction and exchange sums.
+    coupling: CouplingFields,
+    /// Per-pair scratch of the force evaluation.
+    scratch: PairScratch,
+    /// Once-printed warnings.
+    warnings: Warnings,
     /// Largest overlap / radius of the latest force evaluation (1 before the
     /// first): a bound on every wall overlap at the positions before a drift.
     last_overlap_ratio: f64,
-    pool: std::sync::Arc<rayon::ThreadPool>,
-    /// A one-thread pool for small scenes, where waking more threads costs
-    /// more than it saves.
-    pool_small: std::sync::Arc<rayon::ThreadPool>,
-}
-
-/// Mesh-derived state, available once the mesh is set.
-struct Geometry {
-    mesh: FoamMesh,
-    walls: Walls,
-    per: Periodicity,
-    /// Patch index -> particles leave through it (outlet or inlet patch).
-    outflow: Vec<bool>,
-}
-
-/// Fields returned to the fluid for one CFD step.
-pub struct Exchange<'a> {
-    /// Void fraction per cell [-].
-    pub voidfraction: &'a mut [f64],
-    /// Implicit momentum coefficient Ksl [kg/(m^3 s)].
-    pub ksl: &'a mut [f64],
-    /// Particle velocity average Us [m/s] (3 per cell).
-    pub us: &'a mut [f64],
-    /// Explicit force on the particles per volume [N/m^3] (3 per cell);
-    /// the fluid receives minus this.
-    pub f_explicit: &'a mut [f64],
+    pools: Pools,
 }
 
 impl World {
@@ -196,47 +135,28 @@ impl World {
             0 => std::env::var("RAYON_NUM_THREADS").ok().and_then(|v| v.parse().ok()).unwrap_or(0),
             n => n,
         };
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .thread_name(|k| format!("rust-dem-{k}"))
-            .build()
-            .map_err(|e| DemError::Input(format!("cannot start {threads} DEM threads: {e}")))?;
         Ok(World {
             case_dir: case_dir.to_path_buf(),
             particles: Particles::default(),
             time: 0.0,
-            stats: Stats::default(),
-            contacts: NeighbourList::default(),
-            timers: StageTimers::default(),
             next_id: 0,
-            injector: None,
             dem_dt,
+            contacts: NeighbourList::default(),
+            injector: None,
             void_fraction_on: true,
             monitor_state: None,
+            stats: Stats::default(),
+            timers: StageTimers::default(),
             guards: Guards::default(),
+            max_contact_damping: 0.0,
             geometry: None,
             laws,
-            gravity,
-            fluid_props: FluidProps { rho: 1.0, mu: 1e-3, g: gravity },
-            fluid: Vec::new(),
-            sums: ExchangeSums::default(),
-            solid: Vec::new(),
-            alpha: Vec::new(),
-            satellites: coupling::satellite_points(),
+            fluid: FluidSample::new(0, gravity),
+            coupling: CouplingFields { satellites: coupling::void_fraction::satellite_points(), ..Default::default() },
             scratch: PairScratch::default(),
-            overlap_warned: false,
-            damping_warned: false,
-            overdamped_warned: false,
-            max_contact_damping: 0.0,
+            warnings: Warnings::default(),
             last_overlap_ratio: 1.0,
-            pool: std::sync::Arc::new(pool),
-            pool_small: std::sync::Arc::new(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(1)
-                    .thread_name(|_| "rust-dem-s".into())
-                    .build()
-                    .map_err(|e| DemError::Input(format!("cannot start a DEM thread: {e}")))?,
-            ),
+            pools: Pools::new(threads)?,
             settings,
         })
     }
@@ -250,9 +170,9 @@ impl World {
             None => mesh.patches.iter().filter(|p| p.kind == "wall").map(|p| p.name.clone()).collect(),
         };
         let r = self.settings.particles.radius();
-        let mut triangles = crate::walls::patch_triangles(&mesh, &names, &src)?;
+        let mut triangles = crate::geometry::walls::patch_triangles(&mesh, &names, &src)?;
         for file in &self.settings.walls.stl {
-            triangles.extend(crate::walls::read_stl(&self.case_dir.join(file))?);
+            triangles.extend(crate::geometry::walls::read_stl(&self.case_dir.join(file))?);
         }
         let walls = Walls::from_triangles(triangles, mesh.bounds, r + self.settings.skin);
         let (lo, hi) = mesh.bounds;
@@ -291,9 +211,9 @@ impl World {
             None => None,
         };
         let n = mesh.n_cells();
-        self.fluid = vec![FluidAtParticle { u: Vec3::zeros(), grad_p: Vec3::zeros(), curl_u: Vec3::zeros(), alpha: 1.0, grad_u: nalgebra::Matrix3::zeros() }; n];
-        self.alpha = vec![1.0; n];
-        self.sums.reset(n);
+        self.fluid.cells = FluidSample::new(n, self.fluid.props.g).cells;
+        self.coupling.alpha = vec![1.0; n];
+        self.coupling.sums.reset(n);
         self.geometry = Some(Geometry { mesh, walls, per, outflow });
         if let Some(file) = self.settings.initial_particles.clone() {
             if self.particles.is_empty() {
@@ -338,31 +258,15 @@ impl World {
     /// `x y z radius` [m], `#` comments. Particles overlapping a wall are
     /// refused with their line number.
     pub fn load_particles(&mut self, path: &Path) -> Result<usize> {
-        let text = std::fs::read_to_string(path).map_err(|e| DemError::Io(format!("{}: {e}", path.display())))?;
-        let rho = self.settings.particles.density;
-        let mut n = 0;
-        let mut lines = Vec::new();
-        for (k, line) in text.lines().enumerate() {
-            let line = line.split('#').next().unwrap_or("").trim();
-            if line.is_empty() {
-                continue;
-            }
-            let v: Vec<f64> = line.split_whitespace().map(|t| t.parse::<f64>()).collect::<std::result::Result<_, _>>().map_err(|_| {
-                DemError::Input(format!("{} line {}: expected 'x y z' or 'x y z radius', found '{line}'", path.display(), k + 1))
-            })?;
-            if v.len() != 3 && v.len() != 4 {
-                return Err(DemError::Input(format!("{} line {}: expected 3 or 4 numbers, found {}", path.display(), k + 1, v.len())));
-            }
-            let r = if v.len() == 4 { v[3] } else { self.settings.particles.radius() };
-            let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
-            self.add_particle_sized(Vec3::new(v[0], v[1], v[2]), Vec3::zeros(), r, m)
-                .map_err(|e| DemError::Input(format!("{} line {}: {e}", path.display(), k + 1)))?;
-            lines.push(k + 1);
-            n += 1;
-        }
+        let (radius, rho) = (self.settings.particles.radius(), self.settings.particles.density);
+        let lines = particle_file::read(path, radius, rho, |e| self.add_particle_sized(e.pos, Vec3::zeros(), e.radius, e.mass).map(|_| ()))?;
+        let n = lines.len();
         // Overlaps: a settled bed has small ones; one above overlapWarning
         // of the radius means a bad file and is refused.
-        let (worst, where_) = self.worst_overlap(self.particles.len() - n);
+        let (worst, where_) = match self.geometry.as_ref() {
+            Some(geo) => overlap::worst(&self.particles, geo, self.particles.len() - n),
+            None => (0.0, (0, None)),
+        };
         let limit = self.settings.contact.overlap_warning;
         if worst > limit {
             let (a, b) = where_;
@@ -378,52 +282,30 @@ impl World {
             )));
         }
         if worst > 0.0 {
-            eprintln!("rust-dem: {}: {n} particles, largest initial overlap {:.2} % of the radius", path.display(), 100.0 * worst);
+            crate::diagnostics::log::info(&format!("{}: {n} particles, largest initial overlap {:.2} % of the radius", path.display(), 100.0 * worst));
         }
         Ok(n)
-    }
-
-    /// Largest overlap / radius among the particles from index `first` on,
-    /// with each other or the walls; and where (indices relative to `first`;
-    /// None for a wall).
-    fn worst_overlap(&self, first: usize) -> (f64, (usize, Option<usize>)) {
-        match self.geometry.as_ref() {
-            Some(geo) => self.worst_overlap_in(geo, first),
-            None => (0.0, (0, None)),
-        }
-    }
-
-    /// [`Self::worst_overlap`] with the geometry given (during a step).
-    fn worst_overlap_in(&self, geo: &Geometry, first: usize) -> (f64, (usize, Option<usize>)) {
-        let p = &self.particles;
-        let pos = &p.pos[first..];
-        let mut worst = (0.0, (0, None));
-        let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
-        let mut pairs = Vec::new();
-        crate::neighbour::CellList::default().pairs(pos, 2.0 * r_max, &geo.per, &mut pairs);
-        for (a, b) in pairs {
-            let (a, b) = (a as usize, b as usize);
-            let (ra, rb) = (p.radius[first + a], p.radius[first + b]);
-            let ov = (ra + rb - geo.per.separation(&pos[a], &pos[b]).norm()) / ra.min(rb);
-            if ov > worst.0 {
-                worst = (ov, (a, Some(b)));
-            }
-        }
-        for (a, x) in pos.iter().enumerate() {
-            let r = p.radius[first + a];
-            for &t in geo.walls.candidates(x) {
-                let ov = (r - (x - geo.walls.triangles[t].closest_point(x)).norm()) / r;
-                if ov > worst.0 {
-                    worst = (ov, (a, None));
-                }
-            }
-        }
-        worst
     }
 
     /// The mesh (after `set_mesh`).
     pub fn mesh(&self) -> Option<&FoamMesh> {
         self.geometry.as_ref().map(|g| &g.mesh)
+    }
+
+    /// The wall triangles (after `set_mesh`).
+    pub fn walls(&self) -> Option<&Walls> {
+        self.geometry.as_ref().map(|g| &g.walls)
+    }
+
+    /// The periodic box (after `set_mesh`).
+    pub fn periodicity(&self) -> Option<&Periodicity> {
+        self.geometry.as_ref().map(|g| &g.per)
+    }
+
+    /// The contact laws of pairs and walls (the temperature law changes them
+    /// during a run).
+    pub fn laws(&self) -> &ContactLaws {
+        &self.laws
     }
 
     /// True when the solver must pass curl(U) (lift is on).
@@ -435,10 +317,10 @@ impl World {
     /// cell; `curl_u`: 3 per cell or None when lift is off; rho [kg/m^3],
     /// nu [m^2/s] kinematic viscosity.
     pub fn set_fluid(&mut self, u: &[f64], grad_p: &[f64], curl_u: Option<&[f64]>, rho: f64, nu: f64) -> Result<()> {
-        let n = self.fluid.len();
-        if self.geometry.is_none() {
+        let n = self.fluid.cells.len();
+        let Some(geo) = self.geometry.as_ref() else {
             return Err(DemError::State("set_fluid called before the mesh was set".into()));
-        }
+        };
         if u.len() != 3 * n || grad_p.len() != 3 * n || curl_u.is_some_and(|c| c.len() != 3 * n) {
             return Err(DemError::Input(format!("fluid fields must have 3 x {n} values (one vector per cell)")));
         }
@@ -448,55 +330,13 @@ impl World {
         if self.needs_curl() && curl_u.is_none() {
             return Err(DemError::Input("lift is on: curl(U) must be passed".into()));
         }
-        for c in 0..n {
-            let f = &mut self.fluid[c];
-            f.u = Vec3::new(u[3 * c], u[3 * c + 1], u[3 * c + 2]);
-            f.grad_p = Vec3::new(grad_p[3 * c], grad_p[3 * c + 1], grad_p[3 * c + 2]);
-            if let Some(w) = curl_u {
-                f.curl_u = Vec3::new(w[3 * c], w[3 * c + 1], w[3 * c + 2]);
-            }
-            f.alpha = self.alpha[c];
-        }
+        let mu = rho * nu;
+        self.fluid.set(u, grad_p, curl_u, &self.coupling.alpha, rho, mu);
         if self.settings.coupling.forces.interpolate {
-            self.velocity_gradients();
+            interpolation::velocity_gradients(&geo.mesh, &mut self.fluid.cells);
         }
-        self.fluid_props = FluidProps { rho, mu: rho * nu, g: self.gravity };
-        self.laws.0.viscosity = rho * nu;
-        self.laws.1.viscosity = rho * nu;
+        self.laws.set_viscosity(mu);
         Ok(())
-    }
-
-    /// Least-squares gradient of the fluid velocity in every cell from its
-    /// face neighbours (weights 1/|d|^2): exact for a linear field. A
-    /// direction without neighbours (through a one-cell slab) gets no gradient.
-    fn velocity_gradients(&mut self) {
-        let Some(geo) = self.geometry.as_ref() else { return };
-        let m = &geo.mesh;
-        let grads: Vec<nalgebra::Matrix3<f64>> = (0..m.n_cells())
-            .map(|c| {
-                let mut g = nalgebra::Matrix3::<f64>::zeros();
-                let mut b = nalgebra::Matrix3::<f64>::zeros();
-                for &f in m.cell_faces(c) {
-                    if f >= m.n_internal_faces() {
-                        continue;
-                    }
-                    let o = if m.owner[f] == c { m.neighbour[f] } else { m.owner[f] };
-                    let d = m.cell_centres[o] - m.cell_centres[c];
-                    let w = 1.0 / d.norm_squared();
-                    g += d * d.transpose() * w;
-                    b += d * (self.fluid[o].u - self.fluid[c].u).transpose() * w;
-                }
-                // Regularise the directions without neighbours.
-                let reg = 1e-12 * g.trace().max(1e-300);
-                match (g + nalgebra::Matrix3::identity() * reg).try_inverse() {
-                    Some(inv) => (inv * b).transpose(),
-                    None => nalgebra::Matrix3::zeros(),
-                }
-            })
-            .collect();
-        for (f, gu) in self.fluid.iter_mut().zip(grads) {
-            f.grad_u = gu;
-        }
     }
 
     /// Advance the particles from `self.time` by `dt` (one CFD step) in equal
@@ -507,316 +347,143 @@ impl World {
         };
         // The whole step runs inside the world's pool: its parallel loops
         // then need no hop between threads.
-        let pool = if self.particles.len() < SMALL_SCENE { self.pool_small.clone() } else { self.pool.clone() };
-        let result = pool.install(|| self.evolve_with(&geo, dt));
+        let pool = self.pools.for_scene(self.particles.len());
+        let result = pool.install(|| self.step(&geo, dt));
         self.geometry = Some(geo);
         result
     }
 
-    /// An overlap of 1.5 radii puts the centres of two equal particles less
-    /// than half a radius apart: the contact law no longer keeps them apart
-    /// (at 2 radii they coincide and pass through each other) and the result
-    /// means nothing. Stop, naming the pair. (Between 0.5 and 1.5 radii the
-    /// run goes on after the overlapWarning message: a hard cohesive impact
-    /// passes through one radius and comes back.)
-    fn check_overlap_limit(&self, geo: &Geometry) -> Result<()> {
-        if self.last_overlap_ratio < OVERLAP_LIMIT {
-            return Ok(());
-        }
-        let (worst, (a, b)) = self.worst_overlap_in(geo, 0);
-        let p = &self.particles;
-        let who = match b {
-            Some(b) if worst >= OVERLAP_LIMIT => format!("particles {} and {} overlap", p.id[a], p.id[b]),
-            _ => "two particles overlapped".to_string(),
-        };
-        Err(DemError::Physics(format!(
-            "{who} by {:.2} radii at t = {} s: the contacts cannot hold them apart. The forces on them (cohesion, \
-             drag, the weight above) are too large for the stiffness: raise youngsModulus or lower cohesionEnergy \
-             (a resting pair overlaps delta = (F_C / (4/3 E* sqrt(R*)))^(2/3); a cluster pulls deeper)",
-            self.last_overlap_ratio,
-            self.time
-        )))
-    }
-
-    fn evolve_with(&mut self, geo: &Geometry, dt: f64) -> Result<()> {
+    /// One CFD step: the stages in order.
+    fn step(&mut self, geo: &Geometry, dt: f64) -> Result<()> {
         if !(dt > 0.0 && dt.is_finite()) {
             return Err(DemError::Input(format!("CFD time step {dt} must be positive")));
         }
         let n_sub = ((dt / self.dem_dt) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
         let h = dt / n_sub as f64;
-        self.sums.reset(geo.mesh.n_cells());
+        self.coupling.sums.reset(geo.mesh.n_cells());
         self.stats.max_overlap_ratio = 0.0;
         self.stats.substeps = n_sub;
-        self.apply_temperature();
-
-        if let Some(inj) = self.injector.as_mut() {
-            let r = self.settings.particles.radius();
-            let m = self.settings.particles.mass();
-            let fluid = &self.fluid;
-            // Indices change when particles are added: keep the contact
-            // histories by id first.
-            let u = |c: usize| fluid[c].u;
-            let rate = inj.rate(&geo.mesh, &u, self.settings.particles.volume());
-            if inj.due(self.time, dt, rate) {
-                self.contacts.invalidate(&self.particles);
-            }
-            let t0 = std::time::Instant::now();
-            let placed = inj.inject(self.time, dt, &mut self.particles, &geo.mesh, &geo.walls, &geo.per, (r, m), &u, rate, &mut self.next_id);
-            lap(&mut self.timers.insertion, t0);
-            self.stats.injected += placed as u64;
-            if placed > 0 {
-                // New particles get their forces before the first half kick.
-                self.compute_forces(geo, 0.0);
-            }
+        if let Some(tp) = &self.settings.contact.temperature {
+            self.laws.apply_temperature(tp, self.time, self.settings.contact.wall_ratio);
         }
-
-        // The speed above which a particle's contacts would be resolved by too
-        // few steps, or it would move more than a radius per step (for the
-        // smallest particle, whose contacts are the shortest).
-        let (r_min, m_min) = self.particles.radius.iter().zip(&self.particles.mass).fold((f64::MAX, f64::MAX), |a, (&r, &m)| if r < a.0 { (r, m) } else { a });
-        let watch = if self.particles.is_empty() {
-            f64::INFINITY
-        } else {
-            self.guards.check_linear(h, &self.laws.0.normal, &self.laws.1.normal, r_min, m_min)?;
-            Guards::watch_speed(h, &self.laws.0.normal, &self.laws.1.normal, r_min, m_min)
-        };
+        self.insert(geo, dt);
+        let watch = self.watch_speed(h)?;
 
         let exchange = self.settings.coupling.forces.drag || self.settings.coupling.forces.lift;
         // Velocity Verlet with the two half kicks between sub-steps fused
         // into one pass with the drift: memory is read once per sub-step.
         for s in 0..n_sub {
             let t0 = std::time::Instant::now();
-            self.kick_drift(geo, if s == 0 { 0.5 * h } else { h }, h, watch)?;
+            self.drift(geo, if s == 0 { 0.5 * h } else { h }, h, watch)?;
             lap(&mut self.timers.integrate, t0);
             if exchange {
                 // With fluid forces, cells follow the particles every sub-step
                 // (the drag and its reaction belong to the cell a particle is in).
                 let t0 = std::time::Instant::now();
-                self.update_cells(geo);
+                cells::update(&mut self.particles, geo);
                 lap(&mut self.timers.locate, t0);
             }
             self.compute_forces(geo, h);
-            self.check_overlap_limit(geo)?;
+            overlap::check_limit(self.last_overlap_ratio, &self.particles, geo, self.time)?;
             if exchange {
                 // The velocities the drag of this sub-step was computed with.
                 let t0 = std::time::Instant::now();
-                self.accumulate_exchange();
+                coupling::exchange::accumulate(&mut self.coupling.sums, &self.particles, &self.scratch.exchange);
                 lap(&mut self.timers.coupling, t0);
             }
             self.time += h;
         }
         let t0 = std::time::Instant::now();
-        self.kick(0.5 * h);
+        verlet::kick(&mut self.particles, 0.5 * h);
         self.check_finite()?;
         lap(&mut self.timers.integrate, t0);
         // Without fluid forces cells are needed only once per CFD step (for
         // the void fraction and removal at outlets).
         let t0 = std::time::Instant::now();
-        self.locate(geo);
+        let removed = cells::locate(&mut self.particles, &mut self.contacts, geo, self.time);
+        self.stats.removed += removed.outflow;
+        self.stats.lost += removed.lost;
         let t0 = lap(&mut self.timers.locate, t0);
 
         // Void fraction from the end-of-step positions.
         if self.void_fraction_on {
-            self.map_volume(geo);
+            self.stats.volume = self.coupling.map_volume(geo, &self.particles, &self.settings.coupling);
             lap(&mut self.timers.coupling, t0);
         }
-        if self.stats.max_overlap_ratio > self.settings.contact.overlap_warning && !self.overlap_warned {
-            eprintln!(
-                "rust-dem: warning: overlap of {:.0} % of the radius at t = {} s (overlapWarning {:.0} %); \
-                 the particles may be too soft for the forces on them",
-                100.0 * self.stats.max_overlap_ratio,
-                self.time,
-                100.0 * self.settings.contact.overlap_warning
-            );
-            self.overlap_warned = true;
-        }
+        self.warnings.overlap(self.stats.max_overlap_ratio, self.settings.contact.overlap_warning, self.time);
         Ok(())
     }
 
-    fn map_volume(&mut self, geo: &Geometry) {
-        coupling::solid_volume(&geo.mesh, &self.particles, self.settings.coupling.void_fraction, &geo.per, &self.satellites, &mut self.solid);
-        coupling::smooth_solid(&geo.mesh, &mut self.solid, self.settings.coupling.smoothing);
-        self.stats.volume = coupling::void_fraction(&geo.mesh, &mut self.solid, self.settings.coupling.alpha_min, &mut self.alpha);
-    }
-
-    /// Recompute the void fraction from the particle positions (after a
-    /// restart, so that an exchange before the next step is already right).
-    pub fn refresh_void_fraction(&mut self) {
-        if let Some(geo) = self.geometry.take() {
-            self.map_volume(&geo);
-            self.geometry = Some(geo);
+    /// Insertion stage: the particles due in a CFD step of `dt` [s], with
+    /// their forces before the first half kick.
+    fn insert(&mut self, geo: &Geometry, dt: f64) {
+        let Some(inj) = self.injector.as_mut() else { return };
+        let r = self.settings.particles.radius();
+        let m = self.settings.particles.mass();
+        let fluid = &self.fluid.cells;
+        // Indices change when particles are added: keep the contact
+        // histories by id first.
+        let u = |c: usize| fluid[c].u;
+        let rate = inj.rate(&geo.mesh, &u, self.settings.particles.volume());
+        if inj.due(self.time, dt, rate) {
+            self.contacts.invalidate(&self.particles);
+        }
+        let t0 = std::time::Instant::now();
+        let placed = inj.inject(self.time, dt, &mut self.particles, &geo.mesh, &geo.walls, &geo.per, (r, m), &u, rate, &mut self.next_id);
+        lap(&mut self.timers.insertion, t0);
+        self.stats.injected += placed as u64;
+        if placed > 0 {
+            // New particles get their forces before the first half kick.
+            self.compute_forces(geo, 0.0);
         }
     }
 
-    /// Cohesion and friction at the temperature of the current time
-    /// (physics.md section 3); wall adhesion stays at c_r gamma(T_0).
-    fn apply_temperature(&mut self) {
-        let Some(tp) = &self.settings.contact.temperature else { return };
-        let temp = tp.at(self.time);
-        let c_r = self.settings.contact.wall_ratio;
-        if let Some((a, b)) = tp.cohesion {
-            self.laws.0.cohesion_energy = (a + b * temp).max(0.0);
-            self.laws.1.cohesion_energy = (c_r * (a + b * tp.table[0].1)).max(0.0);
+    /// The speed above which a particle's contacts would be resolved by too
+    /// few steps of `h` [s], or it would move more than a radius per step
+    /// (for the smallest particle, whose contacts are the shortest); checks
+    /// linear contacts against the step first.
+    fn watch_speed(&mut self, h: f64) -> Result<f64> {
+        let (r_min, m_min) = self.particles.radius.iter().zip(&self.particles.mass).fold((f64::MAX, f64::MAX), |a, (&r, &m)| if r < a.0 { (r, m) } else { a });
+        if self.particles.is_empty() {
+            return Ok(f64::INFINITY);
         }
-        if let Some((a, b)) = tp.friction {
-            self.laws.0.friction = (a + b * temp).max(0.0);
-            self.laws.1.friction = (c_r * (a + b * temp)).max(0.0);
-        }
+        let (pair, wall) = (&self.laws.pair.normal, &self.laws.wall.normal);
+        self.guards.check_linear(h, pair, wall, r_min, m_min)?;
+        Ok(Guards::watch_speed(h, pair, wall, r_min, m_min))
     }
 
-    /// Velocity half step v += h/2 F/m, omega += h/2 T/I.
-    fn kick(&mut self, h: f64) {
-        let p = &mut self.particles;
-        let (force, torque, mass, radius) = (&p.force, &p.torque, &p.mass, &p.radius);
-        p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).enumerate().with_min_len(PAR_MIN).for_each(|(i, (v, w))| {
-            let hm = h / mass[i];
-            *v += force[i] * hm;
-            *w += torque[i] * (hm / (0.4 * radius[i] * radius[i]));
-        });
-    }
-
-    /// One pass: kick v += k F/m, omega += k T/I, then drift x += h v and wrap
-    /// across periodic planes; a wrapped particle gets the wall candidates of
-    /// its new side; a non-finite state is an error naming the particle; a
-    /// particle whose centre passed through a wall triangle (tunnelled) is
-    /// reported, removed and counted as lost; a particle faster than `watch`
-    /// [m/s] has its speed checked against the step ([`Guards::check_step`]).
-    fn kick_drift(&mut self, geo: &Geometry, k: f64, h: f64, watch: f64) -> Result<()> {
-        let p = &mut self.particles;
-        let (force, torque, mass, radius) = (&p.force, &p.torque, &p.mass, &p.radius);
-        let watch2 = watch * watch;
-        // Wall contacts of the last force evaluation, at the positions before
-        // this drift (when the list is current).
-        let slots = (self.contacts.valid && self.contacts.walls.len() == p.len()).then_some(&self.contacts.walls);
-        // A path shorter than r (1 - deepest) cannot reach a wall: no wall
-        // overlaps more than the deepest contact of the last evaluation.
-        // In speeds: v^2 < clear_k r^2.
-        let clear_k = ((1.0 - self.last_overlap_ratio).max(0.0) / h).powi(2);
-        // (index, wrapped, finite, wall crossed, fast) of the particles that need attention.
-        let flagged: Vec<(usize, bool, bool, Option<usize>, bool)> = p
-            .pos
-            .par_iter_mut()
-            .zip(p.vel.par_iter_mut())
-            .zip(p.omega.par_iter_mut())
-            .enumerate()
-            .with_min_len(PAR_MIN)
-            .filter_map(|(i, ((x, v), w))| {
-                let km = k / mass[i];
-                *v += force[i] * km;
-                *w += torque[i] * (km / (0.4 * radius[i] * radius[i]));
-                let start = *x;
-                *x += *v * h;
-                // The centre can only cross a wall within its path d = |v| h,
-                // i.e. one it overlaps by r - d or more: most particles are
-                // cleared by this one comparison.
-                let (r, v2) = (radius[i], v.norm_squared());
-                let crossed = if v2 < clear_k * r * r { None } else { wall_crossed(&geo.walls, slots.map(|s| &s[i][..]), &start, x, r) };
-                let before = *x;
-                geo.per.wrap(x);
-                let wrapped = *x != before;
-                let finite = x.iter().chain(v.iter()).chain(w.iter()).all(|c| c.is_finite());
-                let fast = v2 > watch2;
-                (wrapped || !finite || crossed.is_some() || fast).then_some((i, wrapped, finite, crossed, fast))
-            })
-            .collect();
-        if let Some(&(i, ..)) = flagged.iter().find(|f| !f.2) {
-            return Err(self.non_finite(i));
+    /// Integration stage of a sub-step: kick by `k` [s] and drift by `h` [s]
+    /// ([`verlet::kick_drift`]), then what the drift found: a non-finite
+    /// state is an error naming the particle; a wrapped particle gets the
+    /// wall candidates of its new side; a tunnelled one is removed and
+    /// counted as lost; the fastest one faster than `watch` [m/s] has its
+    /// speed checked against the step ([`Guards::check_step`]).
+    fn drift(&mut self, geo: &Geometry, k: f64, h: f64, watch: f64) -> Result<()> {
+        let flags = verlet::kick_drift(&mut self.particles, &self.contacts, geo, self.last_overlap_ratio, k, h, watch);
+        if let Some(f) = flags.iter().find(|f| !f.finite) {
+            return Err(self.non_finite(f.i));
         }
-        // The fastest of the fast ones (the lowest index among equals).
-        let fastest = flagged.iter().filter(|f| f.4).map(|f| f.0).fold(None, |best: Option<usize>, i| match best {
-            Some(b) if p.vel[b].norm_squared() >= p.vel[i].norm_squared() => Some(b),
-            _ => Some(i),
-        });
-        let fastest = fastest.map(|i| Fastest { id: p.id[i], speed: p.vel[i].norm(), radius: p.radius[i], mass: p.mass[i] });
-        if !flagged.is_empty() && !geo.walls.triangles.is_empty() {
+        let fastest = verlet::fastest(&self.particles, &flags);
+        if !flags.is_empty() && !geo.walls.triangles.is_empty() {
             let skin = self.settings.skin;
-            for &(i, _, _, _, _) in flagged.iter().filter(|f| f.1) {
-                let x = p.pos[i];
-                self.contacts.add_wall_candidates(i, &x, p.radius[i] + skin, &geo.walls);
+            for f in flags.iter().filter(|f| f.wrapped) {
+                let x = self.particles.pos[f.i];
+                self.contacts.add_wall_candidates(f.i, &x, self.particles.radius[f.i] + skin, &geo.walls);
             }
         }
-        if flagged.iter().any(|f| f.3.is_some()) {
-            let mut remove = vec![false; p.len()];
-            for &(i, _, _, t, _) in flagged.iter().filter(|f| f.3.is_some()) {
-                let t = t.unwrap_or_default();
-                eprintln!(
-                    "rust-dem: warning: particle {} passed through a wall in one DEM step at t = {} s (wall triangle {t} \
-                     near {:?}; speed {:.3e} m/s, step {h:.3e} s, radius {:.3e} m); removed and counted as lost. \
-                     The DEM step is too large for this speed or the contact too soft for the force on it.",
-                    p.id[i],
-                    self.time + h,
-                    geo.walls.triangles[t].a.as_slice(),
-                    p.vel[i].norm(),
-                    p.radius[i]
-                );
-                remove[i] = true;
-                self.stats.lost += 1;
-                self.guards.crossings += 1;
-            }
-            self.contacts.invalidate(p);
-            p.retain(&remove);
-        }
+        let lost = verlet::remove_tunnelled(&mut self.particles, &mut self.contacts, geo, &flags, self.time + h, h);
+        self.stats.lost += lost;
+        self.guards.crossings += lost;
         if let Some(fast) = fastest {
             let tr = self.settings.particles.rayleigh_time();
-            self.guards.check_step(&fast, h, &self.laws.0.normal, &self.laws.1.normal, tr, self.time + h)?;
+            self.guards.check_step(&fast, h, &self.laws.pair.normal, &self.laws.wall.normal, tr, self.time + h)?;
         }
         Ok(())
     }
 
-    /// Follow the particles into their new cells; one outside the mesh keeps
-    /// its last cell until [`Self::locate`] removes it at the end of the step
-    /// (removal changes the indices, which would force a list rebuild).
-    fn update_cells(&mut self, geo: &Geometry) {
-        let p = &mut self.particles;
-        p.pos.par_iter().zip(p.cell.par_iter_mut()).with_min_len(PAR_MIN).for_each(|(x, c)| {
-            if let Location::Cell(nc) = geo.mesh.walk(*c, x) {
-                *c = nc;
-            }
-        });
-    }
-
-    /// Find the particles' cells and remove those that left through an
-    /// outflow patch (or, reported, through anything else).
-    fn locate(&mut self, geo: &Geometry) {
-        let p = &mut self.particles;
-        let exits: Vec<(usize, usize)> = p
-            .pos
-            .par_iter()
-            .zip(p.cell.par_iter_mut())
-            .enumerate()
-            .filter_map(|(i, (x, c))| match geo.mesh.locate(x, *c) {
-                Location::Cell(nc) => {
-                    *c = nc;
-                    None
-                }
-                Location::Outside { face } => Some((i, face)),
-            })
-            .collect();
-        if exits.is_empty() {
-            return;
-        }
-        let mut remove = vec![false; p.len()];
-        for &(i, face) in &exits {
-            let patch = geo.mesh.patch_of_face(face);
-            if patch.is_some_and(|k| geo.outflow[k]) {
-                self.stats.removed += 1;
-            } else {
-                let name = patch.map(|k| geo.mesh.patches[k].name.as_str()).unwrap_or("?");
-                eprintln!(
-                    "rust-dem: warning: particle {} left the mesh through patch '{}' at t = {} s \
-                     (x = {:?}); removed. The DEM step may be too large for its speed.",
-                    p.id[i], name, self.time, p.pos[i].as_slice()
-                );
-                self.stats.lost += 1;
-            }
-            remove[i] = true;
-        }
-        self.contacts.invalidate(p);
-        p.retain(&remove);
-    }
-
-    /// Gravity, fluid and contact forces at the current positions; the
-    /// neighbour list is rebuilt first when particles moved far enough.
+    /// Broad phase (a rebuild when particles moved far enough), then the
+    /// narrow phase with the contact, fluid and body forces at the current
+    /// positions, for a sub-step of `h` [s] (0: after an insertion).
     fn compute_forces(&mut self, geo: &Geometry, h: f64) {
         let skin = self.settings.skin;
         let t0 = std::time::Instant::now();
@@ -826,18 +493,16 @@ impl World {
         let t0 = lap(&mut self.timers.neighbour_list, t0);
         let inp = ForceInputs {
             centres: &geo.mesh.cell_centres,
-            pp: &self.laws.0,
-            pw: &self.laws.1,
+            laws: &self.laws,
             walls: &geo.walls,
             per: &geo.per,
-            gravity: self.gravity,
+            gravity: self.fluid.props.g,
             forces: self.settings.coupling.forces,
-            fluid: &self.fluid,
-            fluid_props: &self.fluid_props,
+            fluid: &self.fluid.cells,
+            fluid_props: &self.fluid.props,
             dt: h,
         };
-        let (p, list, scratch) = (&mut self.particles, &mut self.contacts, &mut self.scratch);
-        let st = forces::evaluate(p, list, scratch, &inp);
+        let st = forces::evaluate(&mut self.particles, &mut self.contacts, &mut self.scratch, &inp);
         lap(&mut self.timers.forces, t0);
         self.stats.contacts = st.contacts;
         self.stats.max_overlap_ratio = self.stats.max_overlap_ratio.max(st.max_overlap_ratio);
@@ -845,52 +510,16 @@ impl World {
         if h > 0.0 {
             self.max_contact_damping = self.max_contact_damping.max(st.contact_damping);
         }
-        if st.contact_damping > 1.0 && !self.overdamped_warned && h > 0.0 {
-            self.overdamped_warned = true;
-            eprintln!(
-                "rust-dem: warning: at t = {} s a contact's normal damping is gamma_n dt / m* = {:.2}: the damping \
-                 time is shorter than the DEM step, the explicit step overshoots it, and such contacts do not rebound \
-                 with the set restitution (a head-on pair of the paper's ice set to e_n 0.05 rebounds at 0.033 at \
-                 0.2 m/s and at 0.28 at 2 m/s at the default step). Measure it with 'rust-dem impact CASE --speed V'; timeStep deltaT <= {:.3e} s \
-                 resolves this contact. Printed once.",
-                self.time,
-                st.contact_damping,
-                h / st.contact_damping
-            );
-        }
-        if st.damping_limited > 0 && !self.damping_warned {
-            self.damping_warned = true;
-            eprintln!(
-                "rust-dem: warning: at t = {} s the normal damping of {} contacts was scaled down to keep the explicit \
-                 step stable: a particle's contacts sum to gamma_n dt / m = {:.2} (limit {}), as in piles of strongly \
-                 damped contacts (low restitution, lubrication). Those contacts rebound more than the set restitution; \
-                 timeStep deltaT <= {:.3e} s would need no limit at this state. Counted (contact-steps) in column dampingLimited of postProcessing/dem/<start>/dem.dat. Printed once.",
-                self.time,
-                st.damping_limited,
-                st.damping_number,
-                forces::DAMPING_LIMIT,
-                h * forces::DAMPING_LIMIT / st.damping_number
-            );
-        }
+        self.warnings.after_forces(&st, self.time, h);
         self.last_overlap_ratio = st.max_overlap_ratio;
     }
 
-    /// Add what the particles gave the fluid at the last force evaluation
-    /// (its velocities and cells are the current ones) to the cell sums.
-    fn accumulate_exchange(&mut self) {
-        let p = &self.particles;
-        let ex = &self.scratch.exchange;
-        debug_assert_eq!(ex.len(), p.len());
-        for ((&c, v), &(beta, explicit)) in p.cell.iter().zip(&p.vel).zip(ex) {
-            self.sums.beta[c] += beta;
-            self.sums.beta_v[c] += v * beta;
-            // The drag the particle felt, beta (u_p - v), differs from the
-            // implicit part beta (U_cell - v) by beta (u_p - U_cell): that is
-            // in the explicit part, so the fluid loses exactly what the
-            // particle gains.
-            self.sums.explicit[c] += explicit;
+    /// Recompute the void fraction from the particle positions (after a
+    /// restart, so that an exchange before the next step is already right).
+    pub fn refresh_void_fraction(&mut self) {
+        if let Some(geo) = self.geometry.as_ref() {
+            self.stats.volume = self.coupling.map_volume(geo, &self.particles, &self.settings.coupling);
         }
-        self.sums.n_sub += 1;
     }
 
     fn check_finite(&self) -> Result<()> {
@@ -917,66 +546,25 @@ impl World {
         let Some(geo) = self.geometry.as_ref() else {
             return Err(DemError::State("exchange called before the mesh was set".into()));
         };
-        let n = geo.mesh.n_cells();
-        if out.voidfraction.len() != n || out.ksl.len() != n || out.us.len() != 3 * n || out.f_explicit.len() != 3 * n {
-            return Err(DemError::Input(format!("exchange arrays must hold {n} scalars / {n} vectors")));
-        }
-        let ns = self.sums.n_sub.max(1) as f64;
-        for c in 0..n {
-            let vol = geo.mesh.cell_volumes[c];
-            out.voidfraction[c] = self.alpha[c];
-            let beta = self.sums.beta[c];
-            out.ksl[c] = beta / (ns * vol);
-            // Us = sum(beta v) / sum(beta): the velocity that makes
-            // Ksl (U - Us) the drag the particles felt. Zero where no particles.
-            let us = if beta > 0.0 { self.sums.beta_v[c] / beta } else { Vec3::zeros() };
-            let fe = self.sums.explicit[c] / (ns * vol);
-            for k in 0..3 {
-                out.us[3 * c + k] = us[k];
-                out.f_explicit[3 * c + k] = fe[k];
-            }
-        }
-        Ok(())
+        coupling::exchange::write_fields(&geo.mesh, &self.coupling.sums, &self.coupling.alpha, out)
     }
 
     /// Sum over the particles of the drag they received in the last step,
     /// averaged over its sub-steps [N]: what the fluid must lose.
     pub fn drag_on_particles(&self) -> Vec3 {
-        let Some(geo) = self.geometry.as_ref() else { return Vec3::zeros() };
-        let ns = self.sums.n_sub.max(1) as f64;
-        (0..geo.mesh.n_cells())
-            .map(|c| (self.fluid[c].u * self.sums.beta[c] - self.sums.beta_v[c]) / ns)
-            .sum()
+        if self.geometry.is_none() {
+            return Vec3::zeros();
+        }
+        coupling::exchange::drag_on_particles(&self.fluid.cells, &self.coupling.sums)
     }
 
     /// Particles deposited: slower than `speed` [m/s] and touching a wall or
     /// another particle (at rest on a wall or held in a cluster). Costs a
     /// cell-list pass over all particles: call it once per CFD step at most.
     pub fn deposited(&self, speed: f64) -> usize {
-        let p = &self.particles;
-        let n = p.len();
-        let Some(geo) = self.geometry.as_ref() else { return 0 };
-        let s2 = speed * speed;
-        let slow: Vec<bool> = (0..n).map(|i| p.vel[i].norm_squared() < s2).collect();
-        if !slow.iter().any(|&s| s) {
-            return 0;
+        match self.geometry.as_ref() {
+            Some(geo) => crate::diagnostics::deposits::count(&self.particles, geo, speed),
+            None => 0,
         }
-        let mut touching: Vec<bool> = (0..n)
-            .map(|i| {
-                slow[i]
-                    && geo.walls.candidates(&p.pos[i]).iter().any(|&k| (p.pos[i] - geo.walls.triangles[k].closest_point(&p.pos[i])).norm() < p.radius[i])
-            })
-            .collect();
-        let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
-        let mut pairs = Vec::new();
-        crate::neighbour::CellList::default().pairs(&p.pos, 2.0 * r_max, &geo.per, &mut pairs);
-        for &(i, j) in &pairs {
-            let (i, j) = (i as usize, j as usize);
-            if (slow[i] || slow[j]) && geo.per.separation(&p.pos[i], &p.pos[j]).norm() < p.radius[i] + p.radius[j] {
-                touching[i] = true;
-                touching[j] = true;
-            }
-        }
-        (0..n).filter(|&i| touching[i] && slow[i]).count()
     }
 }

@@ -10,7 +10,7 @@
 //! to see the measured values.
 
 use rust_dem::config::Settings;
-use rust_dem::mesh::FoamMesh;
+use rust_dem::geometry::mesh::FoamMesh;
 use rust_dem::{DemError, Vec3, World};
 use std::f64::consts::PI;
 use std::path::Path;

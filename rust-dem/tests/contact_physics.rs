@@ -22,7 +22,7 @@
 //! tests found (double-counted edge contacts, friction pushing along the slip,
 //! wall candidates lost after a periodic wrap).
 
-use rust_dem::{World, Vec3, config::Settings, mesh::FoamMesh};
+use rust_dem::{World, Vec3, config::Settings, geometry::FoamMesh};
 use std::f64::consts::PI;
 
 // ---------------------------------------------------------------- material

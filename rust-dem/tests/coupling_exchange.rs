@@ -2,7 +2,7 @@
 //! third law in total), and the particle volume is found in the void
 //! fraction at every step.
 
-use rust_dem::{Vec3, World, config::Settings, mesh::FoamMesh, world::Exchange};
+use rust_dem::{Vec3, World, config::Settings, geometry::FoamMesh, world::Exchange};
 
 fn world(extra: &str) -> World {
     let s = Settings::parse(
@@ -131,7 +131,7 @@ fn interpolated_velocity_is_exact_in_a_linear_field() {
         w.set_fluid(&u, &zeros, Some(&zeros), 747.0, 1.6734e-6).unwrap();
         w.evolve(1e-6).unwrap();
         let want = field(x);
-        let beta = rust_dem::fluid::schiller_naumann_beta(want.norm(), 4e-4, &rust_dem::fluid::FluidProps { rho: 747.0, mu: 747.0 * 1.6734e-6, g: Vec3::zeros() });
+        let beta = rust_dem::fluid_forces::schiller_naumann_beta(want.norm(), 4e-4, &rust_dem::fluid_forces::FluidProps { rho: 747.0, mu: 747.0 * 1.6734e-6, g: Vec3::zeros() });
         let f = w.particles.force[0];
         let rel = (f - want * beta).norm() / (want * beta).norm();
         if exact {

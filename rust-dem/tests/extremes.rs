@@ -22,7 +22,7 @@
 //! measured values. The longer versions (`--ignored`) are in docs/extremes.md.
 
 use rust_dem::config::Settings;
-use rust_dem::mesh::FoamMesh;
+use rust_dem::geometry::mesh::FoamMesh;
 use rust_dem::{DemError, Vec3, World};
 use std::f64::consts::PI;
 use std::path::Path;

@@ -2,7 +2,7 @@
 //! overlap each other or a wall; what does not fit is deferred, not lost;
 //! a target solids fraction sets the rate from the flow through the patch.
 
-use rust_dem::{Vec3, World, config::Settings, mesh::FoamMesh};
+use rust_dem::{Vec3, World, config::Settings, geometry::FoamMesh};
 
 fn world(injection: &str) -> World {
     let s = Settings::parse(

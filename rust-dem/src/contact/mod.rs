@@ -1,18 +1,32 @@
 //! Contact forces (physics.md section 3), one sub-model per contact mode:
 //!
-//! * normal: Hertz (`hertz`) or linear spring (`linear`), with damping
-//!   calibrated to the requested restitution ([`damping`]);
-//! * tangential: incremental spring with history, rotated into the current
-//!   tangent plane, Coulomb cap;
-//! * rolling: constant directional torque mu_r R* |F_n|;
-//! * cohesion: constant force F_C = 1.5 pi gamma R_c while in contact;
-//! * lubrication: the normal restitution of each contact from its impact
-//!   Stokes number (Joseph et al. 2001), fixed for the life of the contact.
+//! * [`normal`]: Hertz (`hertz`) or linear spring (`linear`);
+//! * [`damping`]: normal damping calibrated to the requested restitution;
+//! * [`tangential`]: incremental spring with history, rotated into the
+//!   current tangent plane, Coulomb cap;
+//! * [`rolling`]: constant directional torque mu_r R* |F_n|;
+//! * [`cohesion`]: constant force F_C = 1.5 pi gamma R_c while in contact;
+//! * [`lubrication`]: the normal restitution of each contact from its impact
+//!   Stokes number (Joseph et al. 2001), fixed for the life of the contact;
+//! * [`temperature`]: cohesion and friction following the temperature.
 //!
 //! Sub-models are pure functions of an immutable [`ContactGeometry`] and the
-//! contact's [`History`].
+//! contact's [`History`]; [`ContactLaw::force`] puts them together, and
+//! [`ContactLaws`] holds the law of particle pairs and of walls.
 
+pub mod cohesion;
 pub mod damping;
+pub mod lubrication;
+pub mod normal;
+pub mod rolling;
+pub mod tangential;
+pub mod temperature;
+
+pub use cohesion::Cohesion;
+pub use lubrication::Joseph;
+pub use normal::Normal;
+pub use rolling::Rolling;
+pub use tangential::Tangential;
 
 use crate::Vec3;
 use crate::config::{CohesionRadius, Lubrication, NormalModel, Settings};
@@ -63,55 +77,6 @@ impl History {
     }
 }
 
-/// Elastic normal law with its stiffness parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Normal {
-    /// Hertz: F = 4/3 E* sqrt(R*) delta^(3/2); Mindlin tangential stiffness
-    /// S_t = 8 G* sqrt(R* delta).
-    Hertz {
-        /// E* [Pa].
-        e_star: f64,
-        /// G* [Pa].
-        g_star: f64,
-    },
-    /// Linear spring-dashpot: F = k_n delta, tangential k_t.
-    Linear {
-        /// Normal stiffness [N/m].
-        k_n: f64,
-        /// Tangential stiffness [N/m].
-        k_t: f64,
-    },
-}
-
-/// Lubrication-reduced restitution (Joseph et al., J. Fluid Mech. 433, 2001):
-/// St_0 = m* |v_n| / (6 pi mu R*^2); e = e_dry + coefficient ln(x_c/x_0) / St_0
-/// for St_0 > St_c, else e_low.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Joseph {
-    /// Dry restitution e_dry [-].
-    pub dry_restitution: f64,
-    /// The coefficient in front of ln(x_c/x_0)/St_0 [-].
-    pub coefficient: f64,
-    /// Roughness ratio x_c / x_0 [-].
-    pub roughness_ratio: f64,
-    /// Critical Stokes number St_c [-].
-    pub critical_stokes: f64,
-    /// Restitution at or below St_c [-].
-    pub low_restitution: f64,
-}
-
-impl Joseph {
-    /// Restitution of a contact that starts with normal speed `v_n` [m/s].
-    pub fn restitution(&self, v_n: f64, m_eff: f64, r_eff: f64, mu: f64) -> f64 {
-        let st = m_eff * v_n.abs() / (6.0 * PI * mu * r_eff * r_eff);
-        if st > self.critical_stokes {
-            (self.dry_restitution + self.coefficient * self.roughness_ratio.ln() / st).clamp(self.low_restitution, 1.0)
-        } else {
-            self.low_restitution
-        }
-    }
-}
-
 /// Coefficients of one kind of contact (particle-particle or particle-wall).
 #[derive(Debug, Clone)]
 pub struct ContactLaw {
@@ -119,16 +84,12 @@ pub struct ContactLaw {
     pub normal: Normal,
     /// Normal damping coefficient for the dry restitution.
     pub damping_dry: f64,
-    /// Tangential damping coefficient.
-    pub damping_t: f64,
-    /// Sliding friction coefficient [-].
-    pub friction: f64,
-    /// Rolling resistance coefficient [-].
-    pub rolling: f64,
-    /// Work of cohesion or adhesion gamma [J/m^2] (0: none).
-    pub cohesion_energy: f64,
-    /// Choice of R_c in F_C = 1.5 pi gamma R_c.
-    pub cohesion_radius: CohesionRadius,
+    /// Tangential spring, damping and friction.
+    pub tangential: Tangential,
+    /// Rolling resistance.
+    pub rolling: Rolling,
+    /// Cohesion or adhesion.
+    pub cohesion: Cohesion,
     /// Lubrication model, if on.
     pub lubrication: Option<Joseph>,
     /// Fluid viscosity for the lubrication Stokes number [Pa s].
@@ -138,12 +99,30 @@ pub struct ContactLaw {
     table: &'static DampingTable,
 }
 
-impl Normal {
-    fn sqrt_stiffness_ratio(&self) -> f64 {
-        match *self {
-            Normal::Hertz { e_star, g_star } => (4.0 * g_star / e_star).sqrt(),
-            Normal::Linear { k_n, k_t } => (k_t / k_n).sqrt(),
-        }
+/// The contact laws of a world: particle-particle and particle-wall.
+#[derive(Debug, Clone)]
+pub struct ContactLaws {
+    /// Between two particles.
+    pub pair: ContactLaw,
+    /// Between a particle and a wall.
+    pub wall: ContactLaw,
+}
+
+impl ContactLaws {
+    /// True when either law has cohesion (the force loop is compiled for it).
+    pub fn cohesion_on(&self) -> bool {
+        self.pair.cohesion.energy > 0.0 || self.wall.cohesion.energy > 0.0
+    }
+
+    /// True when either law has rolling resistance.
+    pub fn rolling_on(&self) -> bool {
+        self.pair.rolling.coefficient > 0.0 || self.wall.rolling.coefficient > 0.0
+    }
+
+    /// The fluid viscosity mu [Pa s] for the lubrication Stokes number.
+    pub fn set_viscosity(&mut self, mu: f64) {
+        self.pair.viscosity = mu;
+        self.wall.viscosity = mu;
     }
 }
 
@@ -193,7 +172,7 @@ pub fn table(law: Elastic) -> &'static DampingTable {
 
 impl ContactLaw {
     /// Particle-particle and particle-wall laws from the settings.
-    pub fn from_settings(s: &Settings) -> (ContactLaw, ContactLaw) {
+    pub fn from_settings(s: &Settings) -> ContactLaws {
         let p = &s.particles;
         let w = &s.walls;
         let c = &s.contact;
@@ -222,26 +201,27 @@ impl ContactLaw {
             crate::config::CohesionModel::None => (0.0, 0.0),
             crate::config::CohesionModel::Constant { energy, wall_energy, .. } => (energy, wall_energy),
         };
+        let radius = match c.cohesion {
+            crate::config::CohesionModel::Constant { radius, .. } => radius,
+            crate::config::CohesionModel::None => CohesionRadius::Particle,
+        };
         let make = |normal: Normal, friction, energy| ContactLaw {
             normal,
             damping_dry: table.coefficient(c.restitution),
-            damping_t: damping_closed_form(c.tangential_restitution),
-            friction,
-            rolling: c.rolling_friction,
-            cohesion_energy: energy,
-            cohesion_radius: match c.cohesion {
-                crate::config::CohesionModel::Constant { radius, .. } => radius,
-                crate::config::CohesionModel::None => CohesionRadius::Particle,
-            },
+            tangential: Tangential { friction, damping: damping_closed_form(c.tangential_restitution) },
+            rolling: Rolling { coefficient: c.rolling_friction },
+            cohesion: Cohesion { energy, radius },
             lubrication,
             viscosity: s.fluid_viscosity,
             sqrt_stiffness_ratio: normal.sqrt_stiffness_ratio(),
             table,
         };
-        (make(normal_pp, c.friction, gamma), make(normal_pw, c.wall_friction, gamma_w))
+        ContactLaws { pair: make(normal_pp, c.friction, gamma), wall: make(normal_pw, c.wall_friction, gamma_w) }
     }
 
-    /// Normal damping coefficient of a contact that starts now.
+    /// Normal damping coefficient of a contact that starts now: from the
+    /// dry restitution, or from the lubrication model's restitution for the
+    /// impact's Stokes number.
     pub fn start_damping(&self, g: &ContactGeometry) -> f64 {
         match &self.lubrication {
             Some(j) => {
@@ -252,21 +232,12 @@ impl ContactLaw {
         }
     }
 
-    /// Cohesion force F_C = 1.5 pi gamma R_c [N].
-    #[inline]
-    pub fn cohesion_force(&self, g: &ContactGeometry) -> f64 {
-        let rc = match self.cohesion_radius {
-            CohesionRadius::Effective => g.r_eff,
-            CohesionRadius::Particle => g.r_i,
-        };
-        1.5 * PI * self.cohesion_energy * rc
-    }
-
     /// Contact force on particle i; advances the history `h` by `dt`.
     /// `damping_scale` (at most 1) multiplies the normal damping: the
-    /// per-particle stability limit of the explicit integration (forces.rs).
-    /// `COHESION` and `ROLLING` select at compile time whether those
-    /// sub-models run, so a scene pays only for what it switches on.
+    /// per-particle stability limit of the explicit integration
+    /// (forces::damping_limit). `COHESION` and `ROLLING` select at compile
+    /// time whether those sub-models run, so a scene pays only for what it
+    /// switches on.
     #[inline]
     pub fn force<const COHESION: bool, const ROLLING: bool>(
         &self,
@@ -279,62 +250,24 @@ impl ContactLaw {
             h.damping = self.start_damping(g);
         }
         let n = g.normal;
-        let delta = g.overlap;
         // Elastic force, normal stiffness S_n (for damping) and tangential stiffness S_t.
-        let (f_el, s_n, s_t, t_by_n) = match self.normal {
-            Normal::Hertz { e_star, g_star } => {
-                let a = (g.r_eff * delta).sqrt();
-                let s_n = 2.0 * e_star * a;
-                (2.0 / 3.0 * s_n * delta, s_n, 8.0 * g_star * a, self.sqrt_stiffness_ratio)
-            }
-            Normal::Linear { k_n, k_t } => (k_n * delta, k_n, k_t, self.sqrt_stiffness_ratio),
-        };
+        let k = self.normal.stiffness(g.r_eff, g.overlap);
         // gamma = c sqrt(S m*); sqrt(S_t m*) = sqrt(S_t / S_n) sqrt(S_n m*),
         // and S_t / S_n is a constant of the law.
-        let root = (s_n * g.m_eff).sqrt();
+        let root = (k.normal * g.m_eff).sqrt();
         let gamma_wanted = h.damping * root;
         let gamma_n = gamma_wanted * damping_scale;
-        let gamma_t = self.damping_t * t_by_n * root;
+        let gamma_t = self.tangential.damping * self.sqrt_stiffness_ratio * root;
 
         let v_n = g.v_rel.dot(&n);
         let v_t = g.v_rel - n * v_n;
         // Repulsive part: elastic plus damping, never pulling.
-        let f_rep = (f_el - gamma_n * v_n).max(0.0);
-        let f_c = if COHESION { self.cohesion_force(g) } else { 0.0 };
-
-        // Rotate the spring into the tangent plane, keeping its length.
-        let xn = h.xi.dot(&n);
-        if xn != 0.0 {
-            let len2 = h.xi.norm_squared();
-            let proj = h.xi - n * xn;
-            let pl2 = len2 - xn * xn;
-            h.xi = if pl2 > 1e-12 * len2 { proj * (len2 / pl2).sqrt() } else { Vec3::zeros() };
-        }
-        h.xi += v_t * dt;
-        let mut f_t = -h.xi * s_t - v_t * gamma_t;
-        // Coulomb: |F_t| <= f |F_n|, with F_n the repulsive (elastic plus
-        // damping) normal force, as LIGGGHTS does with cohesion.
-        let cap = self.friction * f_rep;
-        let ft2 = f_t.norm_squared();
-        if ft2 > cap * cap {
-            let ft = ft2.sqrt();
-            f_t *= cap / ft;
-            // On slip the spring alone carries the capped force (as LIGGGHTS
-            // does), so that it always points against the slip; including the
-            // damping here would leave a spring pushing along the slip.
-            h.xi = if s_t > 0.0 { -f_t * (1.0 / s_t) } else { Vec3::zeros() };
-        }
+        let f_rep = (k.force - gamma_n * v_n).max(0.0);
+        let f_c = if COHESION { self.cohesion.force(g) } else { 0.0 };
+        let f_t = self.tangential.force(&mut h.xi, &n, &v_t, dt, k.tangential, gamma_t, f_rep);
 
         let force = n * (f_rep - f_c) + f_t;
-        let mut rolling = Vec3::zeros();
-        if ROLLING && self.rolling > 0.0 {
-            // Constant torque mu_r R* |F_n| against the relative rolling velocity.
-            let w = g.omega_rel - n * g.omega_rel.dot(&n);
-            let wn = w.norm();
-            if wn > 1e-12 {
-                rolling = -w * (self.rolling * g.r_eff * f_rep / wn);
-            }
-        }
+        let rolling = if ROLLING && self.rolling.coefficient > 0.0 { self.rolling.torque(&g.omega_rel, &n, g.r_eff, f_rep) } else { Vec3::zeros() };
         ContactForce { force, tangential: f_t, rolling, normal_repulsive: f_rep, damping_rate: gamma_wanted }
     }
 }
@@ -342,17 +275,16 @@ impl ContactLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     fn law(e: f64) -> ContactLaw {
         let t = table(Elastic::Hertz);
         ContactLaw {
             normal: Normal::Hertz { e_star: 1e7, g_star: 4e6 },
             damping_dry: t.coefficient(e),
-            damping_t: damping_closed_form(e),
-            friction: 0.5,
-            rolling: 0.0,
-            cohesion_energy: 0.0,
-            cohesion_radius: CohesionRadius::Particle,
+            tangential: Tangential { friction: 0.5, damping: damping_closed_form(e) },
+            rolling: Rolling { coefficient: 0.0 },
+            cohesion: Cohesion { energy: 0.0, radius: CohesionRadius::Particle },
             lubrication: None,
             viscosity: 1e-3,
             sqrt_stiffness_ratio: (1.6f64).sqrt(),
@@ -363,7 +295,7 @@ mod tests {
     #[test]
     fn cohesion_pulls_with_the_constant_force() {
         let mut l = law(0.5);
-        l.cohesion_energy = 0.5;
+        l.cohesion.energy = 0.5;
         let g = ContactGeometry {
             normal: Vec3::x(),
             overlap: 1e-12,
@@ -376,16 +308,5 @@ mod tests {
         let f = l.force::<true, false>(&g, &mut History::default(), 1e-6, 1.0).force.x;
         let fc = 1.5 * PI * 0.5 * 2e-4;
         assert!((f + fc).abs() < 1e-3 * fc, "{f} vs {fc}");
-    }
-
-    #[test]
-    fn joseph_restitution_follows_the_stokes_number() {
-        let j = Joseph { dry_restitution: 0.8, coefficient: 1.8, roughness_ratio: 1e-3, critical_stokes: 17.0, low_restitution: 0.05 };
-        let (m, r, mu) = (1e-8, 1e-4, 1e-3);
-        // St = m v / (6 pi mu r^2): v for St = 100.
-        let v = 100.0 * 6.0 * PI * mu * r * r / m;
-        let want = 0.8 + 1.8 * (1e-3f64).ln() / 100.0;
-        assert!((j.restitution(-v, m, r, mu) - want).abs() < 1e-12);
-        assert_eq!(j.restitution(-v / 10.0, m, r, mu), 0.05);
     }
 }

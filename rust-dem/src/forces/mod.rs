@@ -1,15 +1,24 @@
-//! Narrow phase and force evaluation over the neighbour list: pair contacts
-//! (in parallel over pairs), then per particle (in parallel over particles)
-//! gravity, fluid forces, wall contacts and the gather of its pair forces in
-//! a fixed order, so that results do not depend on the number of threads.
+//! Force evaluation over the neighbour list: for each contact the narrow
+//! phase's geometry and the contact laws' force; pair contacts first (in
+//! parallel over particle chunks, summed at once on the smaller index), then
+//! per particle (in parallel over particles) gravity, fluid forces, wall
+//! contacts and the gather of its pair forces in a fixed order, so that
+//! results do not depend on the number of threads. The stability limit of
+//! the explicit damping is in [`damping_limit`].
+
+pub mod damping_limit;
+
+pub use damping_limit::DAMPING_LIMIT;
 
 use crate::Vec3;
+use crate::broad_phase::{NeighbourList, Periodicity, WallSlot};
 use crate::config::FluidForces;
-use crate::contact::{ContactForce, ContactGeometry, ContactLaw, History};
-use crate::fluid::{self, FluidAtParticle, FluidProps};
-use crate::neighbour::{NeighbourList, Periodicity, WallSlot};
+use crate::contact::{ContactForce, ContactLaws, History};
+use crate::fluid_forces::{self as fluid, FluidAtParticle, FluidProps};
+use crate::geometry::walls::Walls;
+use crate::narrow_phase::{self, Kinematics};
 use crate::particles::Particles;
-use crate::walls::Walls;
+use damping_limit::damping_factor;
 use rayon::prelude::*;
 
 /// What one pair contact gives the larger index (the smaller one sums its
@@ -25,18 +34,6 @@ pub struct PairOut {
 }
 
 const ZERO_OUT: PairOut = PairOut { force_j: Vec3::new(0.0, 0.0, 0.0), torque_j: Vec3::new(0.0, 0.0, 0.0), damping: 0.0 };
-
-/// Stability limit of the explicit normal damping, per particle: the sum of
-/// its contacts' gamma_n times dt / m may not exceed this. The damping
-/// forces of a cluster give the velocities the matrix M^-1 C, whose largest
-/// eigenvalue is at most 2 max_i (sum_c gamma_c) / m_i (Gershgorin: C is a
-/// weighted graph Laplacian plus the wall terms); a forward step is stable
-/// for eigenvalue dt < 2. A binary collision of equal particles reaches the
-/// limit only at gamma dt / m* = 2, where the explicit step is unstable
-/// anyway, so ordinary collisions keep the damping they were set; a
-/// particle held in a pile by several strongly damped contacts (Joseph's
-/// e_n = 0.05) gets each scaled down until the sum meets the limit.
-pub(crate) const DAMPING_LIMIT: f64 = 1.0;
 
 /// Per-pair results of one evaluation (scratch owned by the world).
 #[derive(Debug, Default)]
@@ -61,10 +58,8 @@ const CHUNK: usize = 2048;
 pub struct ForceInputs<'a> {
     /// Cell centres [m] (for the interpolated fluid velocity).
     pub centres: &'a [Vec3],
-    /// Particle-particle law.
-    pub pp: &'a ContactLaw,
-    /// Particle-wall law.
-    pub pw: &'a ContactLaw,
+    /// Contact laws (pairs and walls).
+    pub laws: &'a ContactLaws,
     /// Wall triangles.
     pub walls: &'a Walls,
     /// Periodic box.
@@ -125,20 +120,10 @@ impl Tally {
     }
 }
 
-/// Factor on the damping of a particle of mass `m` whose contacts asked for
-/// the damping sum `d` at the last evaluation.
-#[inline]
-fn damping_factor(d: f64, m: f64, dt: f64) -> f64 {
-    let x = d * dt / m;
-    if x > DAMPING_LIMIT { DAMPING_LIMIT / x } else { 1.0 }
-}
-
 /// Compute all forces and torques into `p.force`, `p.torque`. The model
 /// combination is dispatched once here; the loops are compiled for it.
 pub fn evaluate(p: &mut Particles, list: &mut NeighbourList, scratch: &mut PairScratch, inp: &ForceInputs<'_>) -> ContactStats {
-    let cohesion = inp.pp.cohesion_energy > 0.0 || inp.pw.cohesion_energy > 0.0;
-    let rolling = inp.pp.rolling > 0.0 || inp.pw.rolling > 0.0;
-    match (cohesion, rolling) {
+    match (inp.laws.cohesion_on(), inp.laws.rolling_on()) {
         (false, false) => evaluate_with::<false, false>(p, list, scratch, inp),
         (true, false) => evaluate_with::<true, false>(p, list, scratch, inp),
         (false, true) => evaluate_with::<false, true>(p, list, scratch, inp),
@@ -180,6 +165,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
 
     // --- Pass 1: pair contacts, summed at once on the smaller index.
     let (pos, vel, omega, radius, mass, damp) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass, &p.damping);
+    let kin = Kinematics { pos, vel, omega, radius, mass };
     let (start, pj) = (&list.start, &list.pj);
     let dt = inp.dt;
     let pair_stats = p
@@ -200,33 +186,16 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                 for k in start[i] as usize..start[i + 1] as usize {
                     let (h, o) = (&mut hist[k - k0], &mut out[k - k0]);
                     let j = pj[k] as usize;
-                    let d = inp.per.separation(&pos[i], &pos[j]);
-                    let (ri, rj) = (radius[i], radius[j]);
-                    let dist2 = d.norm_squared();
-                    let reach = ri + rj;
-                    if dist2 >= reach * reach {
+                    let Some(g) = narrow_phase::pair::geometry(&kin, inp.per, i, j) else {
                         if h.damping >= 0.0 {
                             *h = History::default();
                         }
                         *o = ZERO_OUT;
                         continue;
-                    }
-                    let dist = dist2.sqrt();
-                    let overlap = reach - dist;
-                    // Coincident centres: any normal will do, and no 0/0.
-                    let n = if dist > 1e-12 * ri { d * (1.0 / dist) } else { Vec3::x() };
-                    let v_rel = (vel[i] + omega[i].cross(&(-n * ri))) - (vel[j] + omega[j].cross(&(n * rj)));
-                    let g = ContactGeometry {
-                        normal: n,
-                        overlap,
-                        v_rel,
-                        omega_rel: omega[i] - omega[j],
-                        r_eff: ri * rj / reach,
-                        m_eff: mass[i] * mass[j] / (mass[i] + mass[j]),
-                        r_i: ri,
                     };
+                    let (n, overlap, ri, rj) = (g.normal, g.overlap, radius[i], radius[j]);
                     let fac = fac_i.min(damping_factor(damp[j], mass[j], dt));
-                    let cf: ContactForce = inp.pp.force::<COH, ROLL>(&g, h, dt, fac);
+                    let cf: ContactForce = inp.laws.pair.force::<COH, ROLL>(&g, h, dt, fac);
                     fi += cf.force;
                     ti += cf.tangential_torque(&n, ri, overlap) + cf.rolling;
                     di += cf.damping_rate;
@@ -333,10 +302,8 @@ struct WallOut {
     max_contact_damping: f64,
 }
 
-/// Wall contacts of one particle. Neighbouring triangles of one flat face,
-/// and the faces meeting at an edge, give the same closest point: that
-/// contact counts once, and its history passes from the triangle it was on
-/// to the one it moves onto, so that sliding across edges feels one wall.
+/// Wall contacts of one particle: their geometry from the narrow phase
+/// ([`narrow_phase::wall`]), their forces added to `f` and `t`.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn wall_contacts<const COH: bool, const ROLL: bool>(
@@ -354,59 +321,17 @@ fn wall_contacts<const COH: bool, const ROLL: bool>(
     if slots.is_empty() {
         return WallOut { contacts: 0, max_overlap_ratio: 0.0, damping: 0.0, max_contact_damping: 0.0 };
     }
-    // Pass 1: geometry of every candidate.
-    for s in slots.iter_mut() {
-        let (q, interior) = inp.walls.triangles[s.tri as usize].closest_point_region(&x);
-        s.closest = q;
-        s.interior = interior;
-        s.overlap = r - (x - q).norm();
-    }
-    // Which contacts are distinct: a contact on a face interior counts; one
-    // on an edge or vertex is the same physical contact as a face contact
-    // whose plane holds its point (the neighbouring triangle of a flat face,
-    // or the flat side of a convex edge), or as an earlier edge contact at
-    // the same point; such duplicates are dropped.
-    for k in 0..slots.len() {
-        if slots[k].overlap <= 0.0 || slots[k].interior {
-            continue;
-        }
-        let q = slots[k].closest;
-        let tol = 1e-9 * r;
-        let duplicate = slots.iter().enumerate().any(|(m, s)| {
-            m != k
-                && s.overlap > 0.0
-                && if s.interior {
-                    (q - s.closest).dot(&inp.walls.triangles[s.tri as usize].normal).abs() < tol
-                } else {
-                    m < k && (s.closest - q).norm_squared() < tol * tol
-                }
-        });
-        if duplicate {
-            slots[k].overlap = 0.0;
-        }
-    }
-    // Pass 2: a new contact takes over the history of one that just ended
-    // (the same physical contact moving to a neighbouring triangle).
-    for k in 0..slots.len() {
-        if slots[k].overlap > 0.0 && slots[k].hist.damping < 0.0 {
-            if let Some(d) = slots.iter().position(|s| s.overlap <= 0.0 && s.hist.damping >= 0.0) {
-                slots[k].hist = slots[d].hist;
-                slots[d].hist = History::default();
-            }
-        }
-    }
-    // Pass 3: forces.
+    narrow_phase::wall::update_slots(slots, &x, r, inp.walls);
+    // Forces.
     let (mut n_contacts, mut ratio, mut damping, mut max_d) = (0, 0.0f64, 0.0, 0.0f64);
     for s in slots.iter_mut() {
         if s.overlap <= 0.0 {
             s.hist = History::default();
             continue;
         }
-        let d = x - s.closest;
-        let dist = d.norm();
-        let n = if dist > 1e-12 * r { d * (1.0 / dist) } else { inp.walls.triangles[s.tri as usize].normal };
-        let g = ContactGeometry { normal: n, overlap: s.overlap, v_rel: v + w.cross(&(-n * r)), omega_rel: w, r_eff: r, m_eff: m, r_i: r };
-        let c = inp.pw.force::<COH, ROLL>(&g, &mut s.hist, inp.dt, damping_scale);
+        let g = narrow_phase::wall::geometry(s, &x, &v, &w, r, m, inp.walls);
+        let n = g.normal;
+        let c = inp.laws.wall.force::<COH, ROLL>(&g, &mut s.hist, inp.dt, damping_scale);
         damping += c.damping_rate;
         max_d = max_d.max(c.damping_rate * inp.dt / m);
         *f += c.force;

@@ -5,7 +5,7 @@
 
 use crate::Vec3;
 use crate::error::{DemError, Result};
-use crate::mesh::{FoamMesh, Patch};
+use crate::geometry::mesh::{FoamMesh, Patch};
 use std::path::Path;
 
 fn err(path: &Path, m: impl std::fmt::Display) -> DemError {

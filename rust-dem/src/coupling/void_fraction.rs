@@ -1,11 +1,11 @@
-//! Coupling fields returned to the fluid (physics.md section 5): the void
-//! fraction alpha, the implicit momentum coefficient Ksl, the averaged
-//! particle velocity Us and the explicit force, per cell.
+//! Void fraction: the particle volume mapped to the cells (by centre or
+//! divided over satellite points), smoothed, and bounded by alphaMin
+//! without dropping volume.
 
 use crate::Vec3;
+use crate::broad_phase::Periodicity;
 use crate::config::VoidFractionModel;
-use crate::mesh::{FoamMesh, Location};
-use crate::neighbour::Periodicity;
+use crate::geometry::mesh::{FoamMesh, Location};
 use crate::particles::Particles;
 
 /// Unit-sphere satellite points of equal volume: two shells at the radii
@@ -38,31 +38,6 @@ pub fn satellite_points() -> Vec<Vec3> {
     pts
 }
 
-/// Per-cell sums over the DEM sub-steps of one CFD step.
-#[derive(Debug, Clone, Default)]
-pub struct ExchangeSums {
-    /// Sum over sub-steps and particles of beta [kg/s].
-    pub beta: Vec<f64>,
-    /// Sum of beta v [kg m/s^2].
-    pub beta_v: Vec<Vec3>,
-    /// Sum of explicit forces on particles [N].
-    pub explicit: Vec<Vec3>,
-    /// Number of sub-steps summed.
-    pub n_sub: usize,
-}
-
-impl ExchangeSums {
-    /// Zeroed sums for `n` cells.
-    pub fn reset(&mut self, n: usize) {
-        self.beta.clear();
-        self.beta.resize(n, 0.0);
-        self.beta_v.clear();
-        self.beta_v.resize(n, Vec3::zeros());
-        self.explicit.clear();
-        self.explicit.resize(n, Vec3::zeros());
-        self.n_sub = 0;
-    }
-}
 
 /// What was done with the particle volume when mapping it to cells.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

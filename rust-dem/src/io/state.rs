@@ -3,7 +3,7 @@
 
 use crate::contact::History;
 use crate::error::{DemError, Result};
-use crate::injection::InjectorState;
+use crate::insertion::InjectorState;
 use crate::particles::Particles;
 use crate::world::{Stats, World};
 use serde::{Deserialize, Serialize};
@@ -62,7 +62,7 @@ pub fn write_state(world: &World, dir: &Path) -> Result<()> {
         write_vtk(&world.particles, &dir.join("particles.vtk"))?;
     }
     if let Some(name) = &world.settings.output.cloud {
-        crate::cloud::write_cloud(&world.particles, crate::cloud::time_dir_of(dir), name)?;
+        crate::io::cloud::write_cloud(&world.particles, crate::io::cloud::time_dir_of(dir), name)?;
     }
     Ok(())
 }

@@ -3,11 +3,11 @@
 use crate::Vec3;
 use crate::config::{InjectionProps, InjectionRate, InjectionVelocity};
 use crate::error::{DemError, Result};
-use crate::mesh::{FoamMesh, Location};
-use crate::neighbour::Periodicity;
+use crate::geometry::mesh::{FoamMesh, Location};
+use crate::broad_phase::Periodicity;
 use crate::particles::Particles;
 use crate::rng::SplitMix64;
-use crate::walls::Walls;
+use crate::geometry::walls::Walls;
 use serde::{Deserialize, Serialize};
 
 /// Restartable state of an injector.
@@ -167,15 +167,15 @@ impl Injector {
                     if !self.warned {
                         self.warned = true;
                         let place = if self.props.region.is_some() { "into its region".to_string() } else { format!("through patch '{}'", self.props.patch) };
-                        eprintln!(
-                            "rust-dem: warning: injection {place}: no room for {:.0} more particles at t = {} s \
+                        crate::diagnostics::log::warning(&format!(
+                            "injection {place}: no room for {:.0} more particles at t = {} s \
                              ({placed} placed in this step); they are deferred to later steps, never dropped \
                              (the backlog is in the state and dem.dat's injected column shows what entered). \
                              The rate {rate:.3e} /s is more than the {} can take at this packing. Printed once.",
                             self.state.owed.floor(),
                             t + dt,
                             if self.props.region.is_some() { "region" } else { "patch" }
-                        );
+                        ));
                     }
                     break;
                 }

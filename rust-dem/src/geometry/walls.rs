@@ -3,7 +3,7 @@
 
 use crate::Vec3;
 use crate::error::{DemError, Result};
-use crate::mesh::FoamMesh;
+use crate::geometry::mesh::FoamMesh;
 
 /// One wall triangle.
 #[derive(Debug, Clone)]

@@ -1,0 +1,18 @@
+//! Diagnostics: what a run tells its user and keeps count of, never what
+//! it computes. Run-time guards of the step ([`guards`]), overlaps
+//! ([`overlap`]), deposits ([`deposits`]), statistics ([`stats`]), the
+//! once-printed warnings ([`warnings`]), stage timers ([`timers`]), and the
+//! one way the library speaks ([`log`]).
+
+pub mod deposits;
+pub mod guards;
+pub mod log;
+pub mod overlap;
+pub mod stats;
+pub mod timers;
+pub mod warnings;
+
+pub use guards::{Fastest, Guards};
+pub use stats::Stats;
+pub use timers::StageTimers;
+pub use warnings::Warnings;

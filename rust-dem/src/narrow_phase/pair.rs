@@ -1,0 +1,35 @@
+//! Contact geometry of a particle pair.
+
+use super::Kinematics;
+use crate::Vec3;
+use crate::broad_phase::Periodicity;
+use crate::contact::ContactGeometry;
+
+/// The contact of particles `i` and `j`, seen from `i` (the normal points
+/// from `j` to `i`), or None when they do not touch. The separation is the
+/// shortest under the periodic images.
+#[inline(always)]
+pub fn geometry(k: &Kinematics<'_>, per: &Periodicity, i: usize, j: usize) -> Option<ContactGeometry> {
+    let d = per.separation(&k.pos[i], &k.pos[j]);
+    let (ri, rj) = (k.radius[i], k.radius[j]);
+    let dist2 = d.norm_squared();
+    let reach = ri + rj;
+    if dist2 >= reach * reach {
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let overlap = reach - dist;
+    // Coincident centres: any normal will do, and no 0/0.
+    let n = if dist > 1e-12 * ri { d * (1.0 / dist) } else { Vec3::x() };
+    let (vel, omega, mass) = (k.vel, k.omega, k.mass);
+    let v_rel = (vel[i] + omega[i].cross(&(-n * ri))) - (vel[j] + omega[j].cross(&(n * rj)));
+    Some(ContactGeometry {
+        normal: n,
+        overlap,
+        v_rel,
+        omega_rel: omega[i] - omega[j],
+        r_eff: ri * rj / reach,
+        m_eff: mass[i] * mass[j] / (mass[i] + mass[j]),
+        r_i: ri,
+    })
+}
