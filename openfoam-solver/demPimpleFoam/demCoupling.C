@@ -34,6 +34,22 @@ Foam::fileName executableDir()
     return Foam::fileName(buf).path();
 }
 
+//- The DEM library's messages, printed as OpenFOAM prints its own:
+//  warnings through Warning, notes through Info. The library calls this one
+//  message at a time, while the solver waits inside a DEM call.
+extern "C" void demLogMessage(int32_t level, const char* message, void*)
+{
+    if (level == 1)
+    {
+        Foam::Warning<< "rust-dem: " << message << Foam::endl;
+    }
+    else
+    {
+        Foam::Info<< "rust-dem: " << message << Foam::endl;
+    }
+}
+
+
 //- Floating-point traps off while the DEM computes. OpenFOAM traps
 //  invalid operations (FOAM_SIGFPE) and would kill the run inside the
 //  library; rust-dem checks its own results and names the particle whose
@@ -122,6 +138,7 @@ void Foam::demCoupling::loadLibrary()
     LOAD(world_read, rdem_world_read);
     LOAD(world_stats, rdem_world_stats);
     LOAD(world_monitor, rdem_world_monitor);
+    LOAD(set_log_callback, rdem_set_log_callback);
 
     #undef LOAD
 
@@ -136,6 +153,8 @@ void Foam::demCoupling::loadLibrary()
 
     Info<< "DEM library: " << libPath << " (C ABI " << RDEM_ABI_VERSION
         << ")" << endl;
+
+    check(lib_.set_log_callback(&demLogMessage, nullptr), "rdem_set_log_callback");
 }
 
 

@@ -71,6 +71,7 @@ class demCoupling
             decltype(&rdem_world_read) world_read = nullptr;
             decltype(&rdem_world_stats) world_stats = nullptr;
             decltype(&rdem_world_monitor) world_monitor = nullptr;
+            decltype(&rdem_set_log_callback) set_log_callback = nullptr;
         };
 
         const fvMesh& mesh_;

@@ -16,7 +16,7 @@
 #include <stdint.h>
 
 // Version of this ABI; a caller built against another header refuses to run.
-#define RDEM_ABI_VERSION 3
+#define RDEM_ABI_VERSION 4
 
 // Status of a call.
 typedef enum RdemStatus {
@@ -36,7 +36,7 @@ typedef enum RdemStatus {
   RdemInternalError = 6,
 } RdemStatus;
 
-// Opaque DEM world.
+// Opaque DEM world (a world in a coupled run, [`CoupledRun`]).
 typedef struct RdemWorld RdemWorld;
 
 // The fluid mesh in OpenFOAM's polyMesh layout. Labels are 32-bit as in
@@ -187,6 +187,12 @@ typedef struct RdemStats {
   double time_insertion;
 } RdemStats;
 
+// Receiver of the library's messages: `level` 0 for a note, 1 for a
+// warning; `message` is NUL-terminated UTF-8, valid during the call only;
+// `user` is the pointer given to [`rdem_set_log_callback`]. It may be
+// called from any of the DEM's threads, one call at a time.
+typedef void (*RdemLogCallback)(int32_t level, const char *message, void *user);
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -281,6 +287,17 @@ enum RdemStatus rdem_world_read(struct RdemWorld *world, const char *dir);
 // # Safety
 // `out` must be a valid pointer.
 enum RdemStatus rdem_world_stats(const struct RdemWorld *world, struct RdemStats *out);
+
+// Send the library's messages (warnings and notes, see
+// `diagnostics::log`) to `callback` with `user`, for every world of the
+// process; a null callback sends them to standard error again (the
+// default). The solver passes one that prints with OpenFOAM's `Info` and
+// `Warning`.
+//
+// # Safety
+// `callback` must be safe to call with `user` from any thread until it is
+// replaced or the library unloaded.
+enum RdemStatus rdem_set_log_callback(RdemLogCallback callback, void *user);
 
 #ifdef __cplusplus
 }  // extern "C"

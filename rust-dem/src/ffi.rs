@@ -7,19 +7,21 @@
 //! panics are caught here and never unwind into C or C++; bulk data travels as
 //! flat `double` arrays with their lengths.
 
-use crate::error::DemError;
-use crate::io::{self, TimeSeries};
-use crate::monitor::{FlowSample, PlugMonitor};
-use crate::geometry::mesh::{FoamMesh, Patch};
-use crate::world::{Exchange, World};
 use crate::Vec3;
+use crate::coupled_run::CoupledRun;
+use crate::diagnostics::log::{self, Level};
+use crate::error::DemError;
+use crate::geometry::mesh::{FoamMesh, Patch};
+use crate::io;
+use crate::monitor::FlowSample;
+use crate::world::{Exchange, World};
 use std::cell::RefCell;
-use std::ffi::{CStr, CString, c_char};
+use std::ffi::{CStr, CString, c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
 /// Version of this ABI; a caller built against another header refuses to run.
-pub const RDEM_ABI_VERSION: u32 = 3;
+pub const RDEM_ABI_VERSION: u32 = 4;
 
 /// Status of a call.
 #[repr(C)]
@@ -41,19 +43,16 @@ pub enum RdemStatus {
     RdemInternalError = 6,
 }
 
-/// Opaque DEM world.
+/// Opaque DEM world (a world in a coupled run, [`CoupledRun`]).
 pub struct RdemWorld {
-    world: World,
-    series: Option<TimeSeries>,
-    /// Plug monitor (opened at the first sample when `monitor` is set).
-    monitor: Option<PlugMonitor>,
-    /// Deposited particles at `deposit_time` (counted every few CFD steps).
-    deposited: usize,
-    deposit_time: f64,
-    /// Time the run started from (names the time-series folder, as OpenFOAM's
-    /// function objects do).
-    start_time: f64,
+    run: CoupledRun,
 }
+
+/// Receiver of the library's messages: `level` 0 for a note, 1 for a
+/// warning; `message` is NUL-terminated UTF-8, valid during the call only;
+/// `user` is the pointer given to [`rdem_set_log_callback`]. It may be
+/// called from any of the DEM's threads, one call at a time.
+pub type RdemLogCallback = Option<unsafe extern "C" fn(level: i32, message: *const c_char, user: *mut c_void)>;
 
 /// The fluid mesh in OpenFOAM's polyMesh layout. Labels are 32-bit as in
 /// Debian's OpenFOAM (WM_LABEL_SIZE=32).
@@ -335,7 +334,7 @@ pub unsafe extern "C" fn rdem_world_create(case_dir: *const c_char, out: *mut *m
         // SAFETY: the caller passes a NUL-terminated string or null.
         let dir = unsafe { str_arg(case_dir, "case_dir") }?;
         let world = World::from_case(Path::new(dir))?;
-        let handle = Box::new(RdemWorld { world, series: None, monitor: None, deposited: 0, deposit_time: f64::NEG_INFINITY, start_time: 0.0 });
+        let handle = Box::new(RdemWorld { run: CoupledRun::new(world) });
         // SAFETY: checked non-null above.
         unsafe { *out = Box::into_raw(handle) };
         Ok(())
@@ -354,10 +353,8 @@ pub unsafe extern "C" fn rdem_world_destroy(world: *mut RdemWorld) {
             // SAFETY: created by Box::into_raw in rdem_world_create, released once.
             let w = unsafe { Box::from_raw(world) };
             // The summary of the plug monitor as the run ends.
-            if let Some(m) = &w.monitor {
-                if let Err(e) = m.write_summary(w.world.time) {
-                    eprintln!("rust-dem: {e}");
-                }
+            if let Err(e) = w.run.write_summary() {
+                log::warning(&e.to_string());
             }
             drop(w)
         }));
@@ -427,7 +424,7 @@ pub unsafe extern "C" fn rdem_world_set_mesh(
             vectors(centres),
             volumes.to_vec(),
         )?;
-        w.world.set_mesh(mesh)
+        w.run.world.set_mesh(mesh)
     })
 }
 
@@ -439,7 +436,7 @@ pub unsafe extern "C" fn rdem_world_set_mesh(
 pub unsafe extern "C" fn rdem_world_needs_curl(world: *const RdemWorld) -> i32 {
     // SAFETY: the caller passes a live handle or null.
     match unsafe { world.as_ref() } {
-        Some(w) => w.world.needs_curl() as i32,
+        Some(w) => w.run.world.needs_curl() as i32,
         None => 0,
     }
 }
@@ -453,14 +450,7 @@ pub unsafe extern "C" fn rdem_world_set_time(world: *mut RdemWorld, time: f64) -
     guard(|| {
         // SAFETY: contract of this function.
         let w = unsafe { world_mut(world) }?;
-        if !time.is_finite() {
-            return Err(DemError::Input(format!("time {time} is not finite")));
-        }
-        w.world.time = time;
-        if w.series.is_none() {
-            w.start_time = time;
-        }
-        Ok(())
+        w.run.set_time(time)
     })
 }
 
@@ -485,18 +475,7 @@ pub unsafe extern "C" fn rdem_world_evolve(world: *mut RdemWorld, fluid: *const 
                 if f.curl_u.is_null() { None } else { Some(slice_arg(f.curl_u, n, "fluid.curl_u")?) },
             )
         };
-        w.world.set_fluid(u, gp, curl, f.rho, f.nu)?;
-        w.world.evolve(dt)?;
-        if w.series.is_none() {
-            // Shortest representation of the start time, "0" or "0.3" as
-            // OpenFOAM names time folders.
-            let start = format!("{}", w.start_time + 0.0);
-            w.series = Some(TimeSeries::open(&w.world.case_dir, &start)?);
-        }
-        if let Some(s) = w.series.as_mut() {
-            s.append(&w.world)?;
-        }
-        Ok(())
+        w.run.step(u, gp, curl, f.rho, f.nu, dt)
     })
 }
 
@@ -521,44 +500,21 @@ pub unsafe extern "C" fn rdem_world_monitor(
         // SAFETY: as above.
         let o = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
         *o = RdemMonitorReport::default();
-        let Some(props) = w.world.settings.monitor.clone() else { return Ok(()) };
-        for (v, name) in [(s.mean_velocity, "mean_velocity"), (s.flow_rate, "flow_rate"), (s.pressure_drop, "pressure_drop")] {
-            if !v.is_finite() {
-                return Err(DemError::Input(format!("monitor sample: {name} {v} is not finite at t = {} s", s.time)));
-            }
+        let sample = FlowSample { time: s.time, mean_velocity: s.mean_velocity, flow_rate: s.flow_rate, pressure_drop: s.pressure_drop };
+        if let Some(r) = w.run.monitor(sample)? {
+            *o = RdemMonitorReport {
+                enabled: 1,
+                blocked: r.blocked as i32,
+                newly_blocked: r.newly_blocked as i32,
+                stop: r.stop as i32,
+                blockage_time: r.state.blockage_time,
+                reference_velocity: r.state.reference_velocity,
+                smoothed_velocity: r.state.smoothed_velocity,
+                injection_start: r.state.injection_start,
+                deposited: r.deposited as u64,
+                progress_interval: r.progress_interval,
+            };
         }
-        if w.monitor.is_none() {
-            let t_inj = w.world.settings.injection.as_ref().map_or(f64::INFINITY, |i| i.start_time);
-            let start = format!("{}", w.start_time + 0.0);
-            let mut m = PlugMonitor::open(props.clone(), t_inj, &w.world.case_dir, &start)?;
-            if let Some(saved) = w.world.monitor_state {
-                m.restore(saved);
-            }
-            w.monitor = Some(m);
-        }
-        // Deposits change slowly: counted every 5 ms of simulated time.
-        if s.time - w.deposit_time >= 0.005 {
-            w.deposited = w.world.deposited(props.deposit_speed);
-            w.deposit_time = s.time;
-        }
-        let deposited = w.deposited;
-        let n = w.world.particles.len();
-        let m = w.monitor.as_mut().expect("opened above");
-        let newly = m.sample(FlowSample { time: s.time, mean_velocity: s.mean_velocity, flow_rate: s.flow_rate, pressure_drop: s.pressure_drop }, n, deposited)?;
-        let st = m.state();
-        w.world.monitor_state = Some(st);
-        *o = RdemMonitorReport {
-            enabled: 1,
-            blocked: m.blocked() as i32,
-            newly_blocked: newly as i32,
-            stop: (m.blocked() && props.stop_when_blocked) as i32,
-            blockage_time: st.blockage_time,
-            reference_velocity: st.reference_velocity,
-            smoothed_velocity: st.smoothed_velocity,
-            injection_start: st.injection_start,
-            deposited: deposited as u64,
-            progress_interval: props.progress_interval,
-        };
         Ok(())
     })
 }
@@ -584,7 +540,7 @@ pub unsafe extern "C" fn rdem_world_exchange(world: *const RdemWorld, out: *cons
                 f_explicit: slice_mut_arg(o.f_explicit, 3 * n, "out.f_explicit")?,
             }
         };
-        w.world.exchange(ex)
+        w.run.world.exchange(ex)
     })
 }
 
@@ -600,11 +556,7 @@ pub unsafe extern "C" fn rdem_world_write(world: *const RdemWorld, dir: *const c
         let w = unsafe { world.as_ref() }.ok_or_else(|| null("world"))?;
         // SAFETY: NUL-terminated by contract.
         let d = unsafe { str_arg(dir, "dir") }?;
-        io::write_state(&w.world, Path::new(d))?;
-        if let Some(m) = &w.monitor {
-            m.write_summary(w.world.time)?;
-        }
-        Ok(())
+        w.run.write(Path::new(d))
     })
 }
 
@@ -620,7 +572,7 @@ pub unsafe extern "C" fn rdem_world_read(world: *mut RdemWorld, dir: *const c_ch
         let w = unsafe { world_mut(world) }?;
         // SAFETY: NUL-terminated by contract.
         let d = unsafe { str_arg(dir, "dir") }?;
-        io::read_state(&mut w.world, Path::new(d))
+        io::read_state(&mut w.run.world, Path::new(d))
     })
 }
 
@@ -635,7 +587,7 @@ pub unsafe extern "C" fn rdem_world_stats(world: *const RdemWorld, out: *mut Rde
         let w = unsafe { world.as_ref() }.ok_or_else(|| null("world"))?;
         // SAFETY: as above.
         let o = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
-        let (wd, s) = (&w.world, &w.world.stats);
+        let (wd, s) = (&w.run.world, &w.run.world.stats);
         *o = RdemStats {
             time: wd.time,
             n_particles: wd.particles.len() as u64,
@@ -657,6 +609,42 @@ pub unsafe extern "C" fn rdem_world_stats(world: *const RdemWorld, out: *mut Rde
             time_coupling: wd.timers.coupling,
             time_insertion: wd.timers.insertion,
         };
+        Ok(())
+    })
+}
+
+/// Send the library's messages (warnings and notes, see
+/// `diagnostics::log`) to `callback` with `user`, for every world of the
+/// process; a null callback sends them to standard error again (the
+/// default). The solver passes one that prints with OpenFOAM's `Info` and
+/// `Warning`.
+///
+/// # Safety
+/// `callback` must be safe to call with `user` from any thread until it is
+/// replaced or the library unloaded.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_set_log_callback(callback: RdemLogCallback, user: *mut c_void) -> RdemStatus {
+    /// The host's pointer, passed back untouched.
+    struct User(*mut c_void);
+    // SAFETY: the pointer is only handed back to the host's callback, whose
+    // contract says it may be called from any thread.
+    unsafe impl Send for User {}
+    // SAFETY: as above; the library never dereferences it.
+    unsafe impl Sync for User {}
+    guard(|| {
+        match callback {
+            None => log::set_sink(None),
+            Some(cb) => {
+                let user = User(user);
+                log::set_sink(Some(Box::new(move |level: Level, msg: &str| {
+                    let c = CString::new(msg.replace('\0', " ")).unwrap_or_default();
+                    let u = &user;
+                    // SAFETY: contract of rdem_set_log_callback; the string
+                    // lives until the call returns.
+                    unsafe { cb(level as i32, c.as_ptr(), u.0) };
+                })));
+            }
+        }
         Ok(())
     })
 }

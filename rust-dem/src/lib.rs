@@ -34,6 +34,7 @@ pub mod world;
 
 // Settings, files, the plug monitor, the C ABI.
 pub mod config;
+pub mod coupled_run;
 pub mod dict;
 pub mod error;
 pub mod ffi;

@@ -17,11 +17,18 @@ fn committed_header_matches_the_rust_abi() {
     let mut generated = Vec::new();
     bindings.write(&mut generated);
     let generated = String::from_utf8(generated).unwrap();
-    let committed = std::fs::read_to_string(crate_dir.join("include/rust_dem.h")).expect("read include/rust_dem.h");
+    let path = crate_dir.join("include/rust_dem.h");
+    // RDEM_WRITE_HEADER=1 cargo test --test header_agreement regenerates it
+    // (for machines without the cbindgen command).
+    if std::env::var_os("RDEM_WRITE_HEADER").is_some() {
+        std::fs::write(&path, &generated).expect("write include/rust_dem.h");
+    }
+    let committed = std::fs::read_to_string(&path).expect("read include/rust_dem.h");
     assert!(
         generated == committed,
         "include/rust_dem.h is out of date with src/ffi.rs; regenerate it with\n  \
          cd rust-dem && cbindgen --config cbindgen.toml --output include/rust_dem.h\n\
+         (or RDEM_WRITE_HEADER=1 cargo test --test header_agreement)\n\
          --- generated ---\n{generated}"
     );
 }

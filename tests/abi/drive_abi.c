@@ -327,6 +327,20 @@ static void check_step(int step, const Mesh *m, const RdemStats *s, const Fields
     check(fexp_zero, "step %d: explicit force zero everywhere (lift is off)", step);
 }
 
+/* ------------------------------------------------------------ log -------- */
+
+/* What the log callback received. */
+typedef struct {
+    int notes, warnings;
+    char last[1024];
+} LogSeen;
+
+static void on_log(int32_t level, const char *message, void *user) {
+    LogSeen *seen = (LogSeen *)user;
+    if (level == 1) seen->warnings++; else seen->notes++;
+    snprintf(seen->last, sizeof seen->last, "%s", message);
+}
+
 /* ------------------------------------------------------------ main ------- */
 
 int main(int argc, char **argv) {
@@ -458,7 +472,32 @@ int main(int argc, char **argv) {
     expect_status(rdem_world_evolve(NULL, &fluid, DT), RdemNullPointer, "rdem_world_evolve(world = NULL)");
     expect_status(rdem_world_stats(w, NULL), RdemNullPointer, "rdem_world_stats(out = NULL)");
 
-    /* 7. Release everything; remove the scratch directory. */
+    /* 7. Messages reach the host's log callback (the solver prints them with
+     * OpenFOAM's Info/Warning): a particle file whose two particles overlap
+     * by 1 % of the radius gives a note when the mesh is set. */
+    char logcase[4300];
+    snprintf(logcase, sizeof logcase, "%s/logcase", g_scratch);
+    make_case(logcase, "density");
+    snprintf(path, sizeof path, "%s/constant/demProperties", logcase);
+    FILE *f = fopen(path, "a");
+    check(f != NULL, "append to %s", path);
+    fputs("initialParticles \"constant/pair\";\n", f);
+    fclose(f);
+    snprintf(path, sizeof path, "%s/constant/pair", logcase);
+    write_file(path, "0.005 0.0025 0.0006\n0.005398 0.0025 0.0006\n");
+    LogSeen seen = { 0, 0, "" };
+    expect_ok(rdem_set_log_callback(on_log, &seen), "rdem_set_log_callback");
+    RdemWorld *w4 = NULL;
+    expect_ok(rdem_world_create(logcase, &w4), "rdem_world_create(logcase)");
+    expect_ok(rdem_world_set_mesh(w4, &rm, mesh.patches, 6), "rdem_world_set_mesh(logcase)");
+    check(seen.notes == 1 && seen.warnings == 0 && strstr(seen.last, "largest initial overlap 1.00 %"),
+          "the note on the initial overlap reaches the callback (%d notes, %d warnings, last \"%s\")", seen.notes,
+          seen.warnings, seen.last);
+    expect_ok(rdem_set_log_callback(NULL, NULL), "rdem_set_log_callback(NULL): back to standard error");
+    rdem_world_destroy(w4);
+    check(seen.notes == 1, "after the callback is reset nothing more reaches it (%d notes)", seen.notes);
+
+    /* 8. Release everything; remove the scratch directory. */
     rdem_world_destroy(w2);
     rdem_world_destroy(w);
     check(nftw(g_scratch, remove_entry, 16, FTW_DEPTH | FTW_PHYS) == 0, "scratch directory removed");

@@ -4,7 +4,7 @@
 //! error with the prefix `rust-dem: ` (`rust-dem: warning: ` for warnings).
 //! Library code never prints by itself.
 
-use std::sync::RwLock;
+use std::sync::Mutex;
 
 /// How much a message matters.
 #[repr(C)]
@@ -19,17 +19,18 @@ pub enum Level {
 /// A host's receiver of messages.
 pub type Sink = Box<dyn Fn(Level, &str) + Send + Sync>;
 
-static SINK: RwLock<Option<Sink>> = RwLock::new(None);
+/// The sink; a lock, so that the host receives one message at a time.
+static SINK: Mutex<Option<Sink>> = Mutex::new(None);
 
 /// Send the library's messages to `sink` from now on (None: standard error).
 pub fn set_sink(sink: Option<Sink>) {
-    let mut s = SINK.write().unwrap_or_else(|e| e.into_inner());
+    let mut s = SINK.lock().unwrap_or_else(|e| e.into_inner());
     *s = sink;
 }
 
 /// Emit `msg` at `level`.
 pub fn emit(level: Level, msg: &str) {
-    let s = SINK.read().unwrap_or_else(|e| e.into_inner());
+    let s = SINK.lock().unwrap_or_else(|e| e.into_inner());
     match s.as_ref() {
         Some(sink) => sink(level, msg),
         None => match level {
