@@ -264,7 +264,8 @@ impl ContactLaw {
         // Repulsive part: elastic plus damping, never pulling.
         let f_rep = (k.force - gamma_n * v_n).max(0.0);
         let f_c = if COHESION { self.cohesion.force(g) } else { 0.0 };
-        let f_t = self.tangential.force(&mut h.xi, &n, &v_t, dt, k.tangential, gamma_t, f_rep);
+        let spring = tangential::Spring { stiffness: k.tangential, damping: gamma_t };
+        let f_t = self.tangential.force(&mut h.xi, &n, &v_t, dt, spring, f_rep);
 
         let force = n * (f_rep - f_c) + f_t;
         let rolling = if ROLLING && self.rolling.coefficient > 0.0 { self.rolling.torque(&g.omega_rel, &n, g.r_eff, f_rep) } else { Vec3::zeros() };

@@ -13,13 +13,23 @@ pub struct Tangential {
     pub damping: f64,
 }
 
+/// Stiffness and damping of a tangential spring at this step.
+#[derive(Debug, Clone, Copy)]
+pub struct Spring {
+    /// Tangential stiffness S_t [N/m].
+    pub stiffness: f64,
+    /// Tangential damping gamma_t [kg/s].
+    pub damping: f64,
+}
+
 impl Tangential {
     /// Tangential force [N] on particle i, given the spring `xi` [m] (as seen
     /// from i, advanced here by `dt` [s]), the unit normal `n`, the
-    /// tangential relative velocity `v_t` [m/s], the stiffness `s_t` [N/m],
-    /// the damping `gamma_t` [kg/s] and the repulsive normal force `f_rep` [N].
+    /// tangential relative velocity `v_t` [m/s], the `spring` and the
+    /// repulsive normal force `f_rep` [N].
     #[inline]
-    pub fn force(&self, xi: &mut Vec3, n: &Vec3, v_t: &Vec3, dt: f64, s_t: f64, gamma_t: f64, f_rep: f64) -> Vec3 {
+    pub fn force(&self, xi: &mut Vec3, n: &Vec3, v_t: &Vec3, dt: f64, spring: Spring, f_rep: f64) -> Vec3 {
+        let (s_t, gamma_t) = (spring.stiffness, spring.damping);
         // Rotate the spring into the tangent plane, keeping its length.
         let xn = xi.dot(n);
         if xn != 0.0 {
