@@ -14,6 +14,9 @@
 //! here c(e) is found by integrating these equations once at set-up and
 //! inverting the monotone map e(c) by interpolation.
 
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+
 /// Which elastic law the damping goes with.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Elastic {
@@ -21,6 +24,23 @@ pub enum Elastic {
     Hertz,
     /// Linear spring: F = k delta.
     Linear,
+}
+
+/// The closed-form damping coefficient c = -2 sqrt(5/6) beta(e), beta = ln e /
+/// sqrt(ln^2 e + pi^2) (used for the tangential damping).
+pub fn damping_closed_form(e: f64) -> f64 {
+    let l = e.ln();
+    -2.0 * (5.0f64 / 6.0).sqrt() * l / (l * l + PI * PI).sqrt()
+}
+
+/// Damping table of an elastic law, built once per process.
+pub fn table(law: Elastic) -> &'static DampingTable {
+    static HERTZ: OnceLock<DampingTable> = OnceLock::new();
+    static LINEAR: OnceLock<DampingTable> = OnceLock::new();
+    match law {
+        Elastic::Hertz => HERTZ.get_or_init(|| DampingTable::new(Elastic::Hertz)),
+        Elastic::Linear => LINEAR.get_or_init(|| DampingTable::new(Elastic::Linear)),
+    }
 }
 
 /// Restitution of one dimensionless collision with damping coefficient `c`

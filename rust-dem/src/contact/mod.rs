@@ -30,10 +30,10 @@ pub use tangential::Tangential;
 
 use crate::Vec3;
 use crate::config::{CohesionRadius, Lubrication, NormalModel, Settings};
+pub use damping::{damping_closed_form, table};
+
 use damping::{DampingTable, Elastic};
 use serde::{Deserialize, Serialize};
-use std::f64::consts::PI;
-use std::sync::OnceLock;
 
 /// Geometry of one contact, computed once per pair and step.
 #[derive(Debug, Clone, Copy)]
@@ -150,23 +150,6 @@ impl ContactForce {
     #[inline]
     pub fn tangential_torque(&self, n: &Vec3, r: f64, overlap: f64) -> Vec3 {
         (-n * (r - 0.5 * overlap)).cross(&self.tangential)
-    }
-}
-
-/// The closed-form damping coefficient c = -2 sqrt(5/6) beta(e), beta = ln e /
-/// sqrt(ln^2 e + pi^2) (used for the tangential damping).
-pub fn damping_closed_form(e: f64) -> f64 {
-    let l = e.ln();
-    -2.0 * (5.0f64 / 6.0).sqrt() * l / (l * l + PI * PI).sqrt()
-}
-
-/// Damping table of an elastic law, built once per process.
-pub fn table(law: Elastic) -> &'static DampingTable {
-    static HERTZ: OnceLock<DampingTable> = OnceLock::new();
-    static LINEAR: OnceLock<DampingTable> = OnceLock::new();
-    match law {
-        Elastic::Hertz => HERTZ.get_or_init(|| DampingTable::new(Elastic::Hertz)),
-        Elastic::Linear => LINEAR.get_or_init(|| DampingTable::new(Elastic::Linear)),
     }
 }
 
