@@ -22,7 +22,10 @@
 //! tests found (double-counted edge contacts, friction pushing along the slip,
 //! wall candidates lost after a periodic wrap).
 
-use rust_dem::{World, Vec3, config::Settings, geometry::FoamMesh};
+mod common;
+
+use common::{E_GLASS, Material, NU_GLASS, hertz_max_overlap, hertz_static_overlap, idx};
+use rust_dem::{World, Vec3, geometry::FoamMesh};
 use std::f64::consts::PI;
 
 // ---------------------------------------------------------------- material
@@ -35,10 +38,6 @@ const RHO: f64 = 916.0;
 const E_P: f64 = 1e7;
 /// Particle Poisson's ratio.
 const NU_P: f64 = 0.3;
-/// Wall (glass) Young's modulus [Pa].
-const E_W: f64 = 6.3e10;
-/// Wall Poisson's ratio.
-const NU_W: f64 = 0.23;
 /// Gravity [m/s^2] for the scenes that have it.
 const G: f64 = 9.81;
 
@@ -49,28 +48,18 @@ const G: f64 = 9.81;
 /// so the coefficient is 2.8682657 (the "2.87" of the textbooks, 0.06 % apart).
 const HERTZ_DURATION: f64 = 2.868_265_699_195_331_5;
 
+/// The test material; walls are glass (common::E_GLASS, NU_GLASS).
+const PARTICLE: Material = Material { radius: R, density: RHO, youngs_modulus: E_P, poissons_ratio: NU_P };
+
+/// Particle mass [kg]. Written R.powi(3), not as Material::mass (R * R * R):
+/// this file's arithmetic is kept as it was measured with.
 fn mass() -> f64 {
     RHO * 4.0 / 3.0 * PI * R.powi(3)
-}
-
-/// E* of two identical particles: E / (2 (1 - nu^2)).
-fn e_star_pp() -> f64 {
-    E_P / (2.0 * (1.0 - NU_P * NU_P))
-}
-
-/// E* of a particle on the glass wall.
-fn e_star_pw() -> f64 {
-    1.0 / ((1.0 - NU_P * NU_P) / E_P + (1.0 - NU_W * NU_W) / E_W)
 }
 
 /// Elastic Hertz contact duration for impact (approach) speed `v`.
 fn hertz_duration(m_eff: f64, r_eff: f64, e_star: f64, v: f64) -> f64 {
     HERTZ_DURATION * (m_eff * m_eff / (r_eff * e_star * e_star * v)).powf(0.2)
-}
-
-/// Largest elastic Hertz overlap: (15 m* v^2 / (16 E* sqrt(R*)))^(2/5).
-fn hertz_max_overlap(m_eff: f64, r_eff: f64, e_star: f64, v: f64) -> f64 {
-    (15.0 * m_eff * v * v / (16.0 * e_star * r_eff.sqrt())).powf(0.4)
 }
 
 /// Elastic contact duration of the linear spring: pi sqrt(m* / k).
@@ -80,7 +69,7 @@ fn linear_duration(m_eff: f64, k: f64) -> f64 {
 
 /// Equilibrium Hertz overlap of a sphere pressed on the wall by `force`.
 fn static_overlap(force: f64) -> f64 {
-    (3.0 * force / (4.0 * e_star_pw() * R.sqrt())).powf(2.0 / 3.0)
+    hertz_static_overlap(force, R, PARTICLE.e_star_glass())
 }
 
 // ---------------------------------------------------------------- scenes
@@ -90,7 +79,7 @@ fn static_overlap(force: f64) -> f64 {
 fn world(contact: &str, dt: f64, extra: &str, gravity: Vec3, mesh: FoamMesh) -> World {
     let text = format!(
         "particles {{ diameter {d:e}; density {RHO}; youngsModulus {E_P:e}; poissonsRatio {NU_P}; }}
-         walls {{ youngsModulus {E_W:e}; poissonsRatio {NU_W}; }}
+         walls {{ youngsModulus {E_GLASS:e}; poissonsRatio {NU_GLASS}; }}
          contact {{ {contact} }}
          timeStep {{ deltaT {dt:e}; }}
          coupling {{ forces (); voidFractionModel centre; }}
@@ -99,15 +88,7 @@ fn world(contact: &str, dt: f64, extra: &str, gravity: Vec3, mesh: FoamMesh) -> 
          {extra}",
         d = 2.0 * R
     );
-    let s = Settings::parse(&text, "test/demProperties").expect("settings parse");
-    let mut w = World::new(s, gravity, std::path::Path::new("/tmp")).expect("world");
-    w.set_mesh(mesh).expect("mesh");
-    w
-}
-
-/// Index of particle `id` now (the order changes at neighbour-list rebuilds).
-fn idx(w: &World, id: u64) -> usize {
-    w.particles.id.iter().position(|&x| x == id).expect("particle still in the world")
+    common::world(&text, gravity, mesh)
 }
 
 /// A 2 mm cube without walls (all patches `empty`).
@@ -217,7 +198,7 @@ fn hertz_contact_duration_matches_theory() {
     let (mut worst_t, mut worst_d) = (0.0f64, 0.0f64);
     for v in [0.01, 0.1, 1.0] {
         for wall in [false, true] {
-            let (m_eff, r_eff, e_star) = if wall { (m, R, e_star_pw()) } else { (0.5 * m, 0.5 * R, e_star_pp()) };
+            let (m_eff, r_eff, e_star) = if wall { (m, R, PARTICLE.e_star_glass()) } else { (0.5 * m, 0.5 * R, PARTICLE.e_star_pair()) };
             let tc = hertz_duration(m_eff, r_eff, e_star, v);
             let dt = tc / 200.0;
             let c = if wall {
@@ -305,9 +286,9 @@ fn restitution_is_recovered_hertz() {
         for v in [0.01, 0.1, 1.0] {
             for wall in [false, true] {
                 let tc = if wall {
-                    hertz_duration(m, R, e_star_pw(), v)
+                    hertz_duration(m, R, PARTICLE.e_star_glass(), v)
                 } else {
-                    hertz_duration(0.5 * m, 0.5 * R, e_star_pp(), v)
+                    hertz_duration(0.5 * m, 0.5 * R, PARTICLE.e_star_pair(), v)
                 };
                 let dt = hertz_step_fraction(e) * tc;
                 for ph in PHASES {
@@ -377,7 +358,7 @@ fn restitution_error_is_first_order_in_the_step() {
     let m = mass();
     let v = 0.1;
     let e = 0.1;
-    let tc = hertz_duration(0.5 * m, 0.5 * R, e_star_pp(), v);
+    let tc = hertz_duration(0.5 * m, 0.5 * R, PARTICLE.e_star_pair(), v);
     let worst_at = |frac: f64| {
         (0..8)
             .map(|k| head_on("restitution 0.1; friction 0;", frac * tc, v, k as f64 / 8.0).e / e - 1.0)
@@ -400,7 +381,7 @@ fn restitution_error_is_first_order_in_the_step() {
 #[test]
 fn impact_on_an_internal_edge_or_vertex_counts_once() {
     let v = 0.3;
-    let tc = hertz_duration(mass(), R, e_star_pw(), v);
+    let tc = hertz_duration(mass(), R, PARTICLE.e_star_glass(), v);
     let contact = "restitution 0.7; friction 0;";
     let interior = on_floor(contact, tc / 100.0, v, 0.5);
     let edge = on_wall(contact, tc / 100.0, v, 0.5, (0.5, 0.5), floor_box(Vec3::repeat(2e-3), [1, 1]));
@@ -430,7 +411,7 @@ fn impact_on_an_internal_edge_or_vertex_counts_once() {
 
 fn impact_beside_an_internal_edge_feels_one_contact() {
     let v = 1.0;
-    let tc = hertz_duration(mass(), R, e_star_pw(), v);
+    let tc = hertz_duration(mass(), R, PARTICLE.e_star_glass(), v);
     let contact = "restitution 0.8; friction 0;";
     let interior = on_floor(contact, tc / 200.0, v, 0.5);
     for s in [5e-6, 2e-5] {
@@ -450,7 +431,7 @@ fn impact_beside_an_internal_edge_feels_one_contact() {
 #[test]
 fn collision_across_a_periodic_boundary_matches_the_interior() {
     let v = 0.2;
-    let tc = hertz_duration(0.5 * mass(), 0.5 * R, e_star_pp(), v);
+    let tc = hertz_duration(0.5 * mass(), 0.5 * R, PARTICLE.e_star_pair(), v);
     let dt = tc / 100.0;
     let contact = "restitution 0.6; friction 0;";
     let run = |periodic: bool| {
@@ -509,7 +490,7 @@ struct Oblique {
 /// A sphere without spin hits the floor with normal speed `vn` and
 /// tangential speed `vt` (along +x); DEM step t_c(vn) / `per_contact`.
 fn oblique(contact: &str, vn: f64, vt: f64, per_contact: f64) -> Oblique {
-    let tc = hertz_duration(mass(), R, e_star_pw(), vn);
+    let tc = hertz_duration(mass(), R, PARTICLE.e_star_glass(), vn);
     let dt = tc / per_contact;
     let l = 2e-3;
     let mut w = world(contact, dt, "", Vec3::zeros(), floor_box(Vec3::repeat(l), [1, 1]));
@@ -865,7 +846,7 @@ fn momenta(w: &World) -> (Vec3, Vec3, f64, f64) {
 fn pair_collision_conserves_linear_and_angular_momentum() {
     for ratio in [1.0, 1.5] {
         let v = 0.3;
-        let dt = hertz_duration(0.5 * mass(), 0.5 * R, e_star_pp(), v) / 200.0;
+        let dt = hertz_duration(0.5 * mass(), 0.5 * R, PARTICLE.e_star_pair(), v) / 200.0;
         let mut w = world("restitution 0.7; friction 0.5; rollingFriction 0.1;", dt, "", Vec3::zeros(), open_box());
         let rb = ratio * R;
         let mb = mass() * ratio.powi(3);

@@ -2,21 +2,22 @@
 //! third law in total), and the particle volume is found in the void
 //! fraction at every step.
 
-use rust_dem::{Vec3, World, config::Settings, geometry::FoamMesh, world::Exchange};
+mod common;
 
-fn world(extra: &str) -> World {
-    let s = Settings::parse(
-        &format!(
-            "particles {{ diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
-             contact {{ restitution 0.8; friction 0.1; cohesionModel constant; cohesionEnergy 0.1; }}
-             periodic (z);
-             coupling {{ forces (drag pressureGradient lift); alphaMin 0.3; }}
-             {extra}"
-        ),
-        "test/demProperties",
-    )
-    .unwrap();
-    World::new(s, Vec3::new(0.0, -9.81, 0.0), std::path::Path::new("/tmp")).unwrap()
+use common::walled_in_x_and_y;
+use rust_dem::{Vec3, World, geometry::FoamMesh, world::Exchange};
+
+/// Cohesive ice under gravity in `mesh`, periodic in z, with drag, pressure
+/// gradient and lift; `extra` goes at the end of the demProperties text.
+fn world(extra: &str, mesh: FoamMesh) -> World {
+    let text = format!(
+        "particles {{ diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
+         contact {{ restitution 0.8; friction 0.1; cohesionModel constant; cohesionEnergy 0.1; }}
+         periodic (z);
+         coupling {{ forces (drag pressureGradient lift); alphaMin 0.3; }}
+         {extra}"
+    );
+    common::world(&text, Vec3::new(0.0, -9.81, 0.0), mesh)
 }
 
 fn exchange(w: &World) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
@@ -31,9 +32,7 @@ fn exchange(w: &World) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
 /// of the same terms in another order: 1e-12 relative.
 #[test]
 fn what_the_particles_receive_the_fluid_loses() {
-    let mut w = world("");
-    let mesh = FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 4e-3, 1.2e-3), [4, 4, 1], ["wall", "wall", "wall", "wall", "empty", "empty"]);
-    w.set_mesh(mesh).unwrap();
+    let mut w = world("", walled_in_x_and_y(Vec3::new(4e-3, 4e-3, 1.2e-3), [4, 4, 1]));
     let mut k = 0;
     for i in 0..6 {
         for j in 0..6 {
@@ -72,9 +71,7 @@ fn what_the_particles_receive_the_fluid_loses() {
 /// [alphaMin, 1]. (tutorials/voidfraction does the same on a graded mesh.)
 #[test]
 fn particle_volume_is_conserved_in_the_void_fraction_at_every_step() {
-    let mut w = world("");
-    let mesh = FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 8e-3, 1.2e-3), [8, 16, 1], ["wall", "wall", "wall", "wall", "empty", "empty"]);
-    w.set_mesh(mesh).unwrap();
+    let mut w = world("", walled_in_x_and_y(Vec3::new(4e-3, 8e-3, 1.2e-3), [8, 16, 1]));
     for i in 0..8 {
         for j in 0..8 {
             w.add_particle(Vec3::new(3e-4 + 4.5e-4 * i as f64, 4e-3 + 4.2e-4 * j as f64, 6e-4), Vec3::zeros()).unwrap();
@@ -96,21 +93,17 @@ fn particle_volume_is_conserved_in_the_void_fraction_at_every_step() {
     }
 }
 
+/// Ice without gravity at a fixed step of 1 us, drag and lift with the fluid
+/// velocity `interp` (cell or interpolated), in a 4 x 4 x 1.2 mm box periodic in z.
 fn sheared_world(interp: &str) -> World {
-    let s = Settings::parse(
-        &format!(
-            "particles {{ diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
-             contact {{ restitution 0.8; friction 0.1; }}
-             periodic (z);
-             timeStep {{ deltaT 1e-6; }}
-             coupling {{ forces (drag lift); fluidVelocity {interp}; }}"
-        ),
-        "test/demProperties",
-    )
-    .unwrap();
-    let mut w = World::new(s, Vec3::zeros(), std::path::Path::new("/tmp")).unwrap();
-    w.set_mesh(FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 4e-3, 1.2e-3), [4, 4, 1], ["wall", "wall", "wall", "wall", "empty", "empty"])).unwrap();
-    w
+    let text = format!(
+        "particles {{ diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
+         contact {{ restitution 0.8; friction 0.1; }}
+         periodic (z);
+         timeStep {{ deltaT 1e-6; }}
+         coupling {{ forces (drag lift); fluidVelocity {interp}; }}"
+    );
+    common::world(&text, Vec3::zeros(), walled_in_x_and_y(Vec3::new(4e-3, 4e-3, 1.2e-3), [4, 4, 1]))
 }
 
 /// u = (50 x + 100 y, 20 x, 0) is linear: the least-squares gradient is exact,

@@ -21,50 +21,24 @@
 //! Run with `cargo test --release --test extremes -- --nocapture` to see the
 //! measured values. The longer versions (`--ignored`) are in docs/extremes.md.
 
+mod common;
+
+use common::ice::{ICE, NU, R, RHO};
+use common::{Material, all_finite, cohesion_force, cohesive_overlap, cube, find, hertz_max_overlap, hertz_static_overlap, idx, sym, world, world_in};
 use rust_dem::config::Settings;
 use rust_dem::geometry::mesh::FoamMesh;
+use rust_dem::rng::SplitMix64;
 use rust_dem::{DemError, Vec3, World};
 use std::f64::consts::PI;
-use std::path::Path;
 
-const R: f64 = 2e-4;
-const RHO: f64 = 916.0;
-const NU: f64 = 0.36;
-const E_WALL: f64 = 6.3e10;
-const NU_WALL: f64 = 0.23;
 const G: f64 = 9.81;
 
 /// The seven moduli of the sweep [Pa].
 const MODULI: [f64; 7] = [1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
 
-fn mass() -> f64 {
-    RHO * 4.0 / 3.0 * PI * R * R * R
-}
-
-/// E* of two particles of modulus `e`.
-fn e_star_pp(e: f64) -> f64 {
-    e / (2.0 * (1.0 - NU * NU))
-}
-
-/// E* of a particle of modulus `e` on the glass wall.
-fn e_star_pw(e: f64) -> f64 {
-    1.0 / ((1.0 - NU * NU) / e + (1.0 - NU_WALL * NU_WALL) / E_WALL)
-}
-
-/// Rayleigh time of the particles [s] (physics.md section 4).
-fn rayleigh_time(e: f64) -> f64 {
-    PI * R * (RHO / (e / (2.0 * (1.0 + NU)))).sqrt() / (0.1631 * NU + 0.8766)
-}
-
-/// Largest overlap of an undamped Hertz impact at speed v:
-/// (15 m* v^2 / (16 E* sqrt(R*)))^(2/5) (Johnson, Contact Mechanics, 11.23).
-fn hertz_max_overlap(m_eff: f64, r_eff: f64, e_star: f64, v: f64) -> f64 {
-    (15.0 * m_eff * v * v / (16.0 * e_star * r_eff.sqrt())).powf(0.4)
-}
-
-/// Overlap of a Hertz contact pressed by `force`: (3 F / (4 E* sqrt(R*)))^(2/3).
-fn hertz_static_overlap(force: f64, r_eff: f64, e_star: f64) -> f64 {
-    (3.0 * force / (4.0 * e_star * r_eff.sqrt())).powf(2.0 / 3.0)
+/// The paper's ice with Young's modulus `e_mod` [Pa].
+fn ice(e_mod: f64) -> Material {
+    Material { youngs_modulus: e_mod, ..ICE }
 }
 
 /// demProperties with modulus `e_mod`, restitution `e`, friction `f`;
@@ -78,49 +52,6 @@ fn dict(e_mod: f64, e: f64, f: f64, contact: &str, tail: &str) -> String {
          {tail}",
         d = 2.0 * R
     )
-}
-
-fn world_in(text: &str, gravity: Vec3, mesh: FoamMesh, case: &Path) -> World {
-    let s = Settings::parse(text, "test/demProperties").unwrap();
-    let mut w = World::new(s, gravity, case).unwrap();
-    w.set_mesh(mesh).unwrap();
-    w
-}
-
-fn world(text: &str, gravity: Vec3, mesh: FoamMesh) -> World {
-    world_in(text, gravity, mesh, Path::new("/tmp"))
-}
-
-/// Index of particle `id`, if it is still there.
-fn find(w: &World, id: u64) -> Option<usize> {
-    w.particles.id.iter().position(|&k| k == id)
-}
-
-fn idx(w: &World, id: u64) -> usize {
-    find(w, id).expect("particle present")
-}
-
-fn all_finite(w: &World) -> bool {
-    let p = &w.particles;
-    p.pos.iter().chain(&p.vel).chain(&p.omega).all(|v| v.iter().all(|x| x.is_finite()))
-}
-
-/// A cube of side 2 `half` centred at 0, walls where `kinds` says.
-fn cube(half: f64, n: usize, kinds: [&str; 6]) -> FoamMesh {
-    FoamMesh::block(Vec3::repeat(-half), Vec3::repeat(half), [n, n, n], kinds)
-}
-
-/// Small deterministic generator (SplitMix64) in [-1, 1).
-struct Rng(u64);
-impl Rng {
-    fn sym(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
 }
 
 // ====================================================== 1. Young's modulus
@@ -192,15 +123,15 @@ fn impact(e_mod: f64, v: f64, wall: bool) -> (Impact, World) {
 /// * finite state, nothing lost, no tunnelling.
 #[test]
 fn impacts_keep_a_sane_restitution_from_1e4_to_1e10_pa() {
-    let m = mass();
+    let m = ICE.mass();
     for &e_mod in &MODULI {
         for &v in &[0.1, 1.0] {
             for wall in [true, false] {
                 let (imp, w) = impact(e_mod, v, wall);
                 let bound = if wall {
-                    hertz_max_overlap(m, R, e_star_pw(e_mod), v)
+                    hertz_max_overlap(m, R, ice(e_mod).e_star_glass(), v)
                 } else {
-                    hertz_max_overlap(0.5 * m, 0.5 * R, e_star_pp(e_mod), v)
+                    hertz_max_overlap(0.5 * m, 0.5 * R, ice(e_mod).e_star_pair(), v)
                 };
                 println!(
                     "impact E {e_mod:.0e} Pa, {v} m/s, {}: e = {:.4} ({:+.1} %), {} steps in contact, overlap {:.4} r (undamped bound {:.4} r)",
@@ -236,7 +167,7 @@ fn stacked_columns(e_mod: f64, layers: usize, steps: usize, t_max: f64) -> (Worl
             }
         }
     }
-    let m = mass();
+    let m = ICE.mass();
     // Kinetic plus gravitational energy: the elastic energy is >= 0 and
     // damping only dissipates, so this never exceeds its start value.
     let energy = |w: &World| w.particles.kinetic_energy() + w.particles.pos.iter().map(|x| m * G * x.y).sum::<f64>();
@@ -295,13 +226,13 @@ fn column_overlaps(w: &World, layers: usize) -> (f64, f64) {
 ///   1e4 and 1e5 Pa only the bounds are checked.
 #[test]
 fn stacked_columns_rest_at_the_hertz_static_overlap_from_1e4_to_1e10_pa() {
-    let (m, layers) = (mass(), 5);
+    let (m, layers) = (ICE.mass(), 5);
     for &e_mod in &MODULI {
         let settle = e_mod >= 1e6;
         let t_max = if settle { 0.03 * (1e7 / e_mod).cbrt() } else { 0.04 };
         let (w, wall_max, pair_max, gain) = stacked_columns(e_mod, layers, 40_000, t_max);
-        let wall_static = hertz_static_overlap(layers as f64 * m * G, R, e_star_pw(e_mod));
-        let pair_static = hertz_static_overlap((layers - 1) as f64 * m * G, 0.5 * R, e_star_pp(e_mod));
+        let wall_static = hertz_static_overlap(layers as f64 * m * G, R, ice(e_mod).e_star_glass());
+        let pair_static = hertz_static_overlap((layers - 1) as f64 * m * G, 0.5 * R, ice(e_mod).e_star_pair());
         let (wall_end, pair_end) = column_overlaps(&w, layers);
         println!(
             "columns E {e_mod:.0e} Pa, {:.1} ms: floor overlap {:.4e} r (static {:.4e} r, error {:.1e}, peak {:.3} x), \
@@ -336,17 +267,17 @@ fn falling_pile(e_mod: f64, fraction: f64, t_end: f64) -> (World, f64, std::resu
     let mesh = FoamMesh::block(Vec3::zeros(), Vec3::new(l, 6e-3, l), [2, 4, 2], ["empty", "empty", "wall", "wall", "empty", "empty"]);
     let text = dict(e_mod, 0.5, 0.5, "", &format!("periodic (x z); timeStep {{ rayleighFraction {fraction}; }}"));
     let mut w = world(&text, Vec3::new(0.0, -G, 0.0), mesh);
-    let mut rng = Rng(7);
+    let mut rng = SplitMix64::new(7);
     let s = 0.48e-3;
     for j in 0..4 {
         for k in 0..5 {
             for i in 0..5 {
-                let x = Vec3::new(0.24e-3 + i as f64 * s + 0.02e-3 * rng.sym(), R + 0.05e-3 + j as f64 * s, 0.24e-3 + k as f64 * s + 0.02e-3 * rng.sym());
+                let x = Vec3::new(0.24e-3 + i as f64 * s + 0.02e-3 * sym(&mut rng), R + 0.05e-3 + j as f64 * s, 0.24e-3 + k as f64 * s + 0.02e-3 * sym(&mut rng));
                 w.add_particle(x, Vec3::zeros()).unwrap();
             }
         }
     }
-    let m = mass();
+    let m = ICE.mass();
     let energy = |w: &World| w.particles.kinetic_energy() + w.particles.pos.iter().map(|x| m * G * x.y).sum::<f64>();
     let e0 = energy(&w);
     let (mut max_ov, mut gain) = (0.0f64, f64::MIN);
@@ -389,12 +320,12 @@ fn falling_pile_never_gains_energy_1e8_to_1e10_pa_long() {
 }
 
 fn falling_piles(moduli: &[f64]) {
-    let m = mass();
+    let m = ICE.mass();
     let v_top = (2.0 * G * (0.05e-3 + 3.0 * 0.48e-3 + 0.2e-3)).sqrt();
     for &e_mod in moduli {
         let (w, max_ov, gain) = falling_pile(e_mod, 0.2, 0.05);
         let gain = gain.unwrap_or_else(|e| panic!("E {e_mod:e}: {e}"));
-        let bound = hertz_max_overlap(0.5 * m, 0.5 * R, e_star_pp(e_mod), v_top);
+        let bound = hertz_max_overlap(0.5 * m, 0.5 * R, ice(e_mod).e_star_pair(), v_top);
         println!(
             "falling pile E {e_mod:.0e} Pa: largest overlap {:.4} r (bound {:.4} r), energy gain {:.2e} m g r, kinetic energy at the end {:.2e} m g r",
             max_ov / R,
@@ -451,9 +382,9 @@ fn cohesive_pair_at_one_joule_per_square_metre_stays_bounded() {
     let mut w = world(&text, Vec3::zeros(), cube(2e-3, 4, ["empty"; 6]));
     let a = w.add_particle(Vec3::new(-R + 0.5e-9, 0.0, 0.0), Vec3::zeros()).unwrap();
     let b = w.add_particle(Vec3::new(R - 0.5e-9, 0.0, 0.0), Vec3::zeros()).unwrap();
-    let f_c = 1.5 * PI * gamma * R;
-    let e_star = e_star_pp(e_mod);
-    let d_eq = (f_c / (4.0 / 3.0 * e_star * (0.5 * R).sqrt())).powf(2.0 / 3.0);
+    let f_c = cohesion_force(gamma, R);
+    let e_star = ice(e_mod).e_star_pair();
+    let d_eq = cohesive_overlap(e_star, 0.5 * R, f_c);
     let e0 = cluster_energy(&w, e_star, f_c);
     let (mut max_ov, mut gain) = (0.0f64, f64::MIN);
     for _ in 0..1200 {
@@ -492,21 +423,21 @@ struct Cluster {
 /// velocities (1 mm/s), no gravity, 40 ms: the cluster collapses onto itself.
 /// Energy (kinetic + pair potentials) is tracked when frictionless.
 fn cluster(e_mod: f64, gamma: f64, friction: f64, rolling: f64, restitution: f64) -> Cluster {
-    let f_c = 1.5 * PI * gamma * R;
-    let e_star = e_star_pp(e_mod);
+    let f_c = cohesion_force(gamma, R);
+    let e_star = ice(e_mod).e_star_pair();
     let text = dict(e_mod, restitution, friction, &format!("cohesionModel constant; cohesionEnergy {gamma}; rollingFriction {rolling};"), "");
     let mut w = world(&text, Vec3::zeros(), cube(3e-3, 4, ["empty"; 6]));
-    let mut rng = Rng(11);
+    let mut rng = SplitMix64::new(11);
     for k in 0..3 {
         for j in 0..3 {
             for i in 0..3 {
                 let x = (Vec3::new(i as f64, j as f64, k as f64) - Vec3::repeat(1.0)) * (2.02 * R);
-                let v = Vec3::new(rng.sym(), rng.sym(), rng.sym()) * 1e-3;
+                let v = Vec3::new(sym(&mut rng), sym(&mut rng), sym(&mut rng)) * 1e-3;
                 w.add_particle(x, v).unwrap();
             }
         }
     }
-    let m = mass();
+    let m = ICE.mass();
     let p0: Vec3 = w.particles.vel.iter().map(|v| v * m).sum();
     let mut scale: f64 = w.particles.vel.iter().map(|v| m * v.norm()).sum();
     let e0 = cluster_energy(&w, e_star, f_c);
@@ -549,8 +480,8 @@ fn cluster(e_mod: f64, gamma: f64, friction: f64, rolling: f64, restitution: f64
 #[test]
 fn cohesive_clusters_keep_momentum_and_energy_or_stop_clearly() {
     for (e_mod, gamma) in [(1e5, 0.541), (1e6, 1.0)] {
-        let f_c = 1.5 * PI * gamma * R;
-        let d_eq = (f_c / (4.0 / 3.0 * e_star_pp(e_mod) * (0.5 * R).sqrt())).powf(2.0 / 3.0);
+        let f_c = cohesion_force(gamma, R);
+        let d_eq = cohesive_overlap(ice(e_mod).e_star_pair(), 0.5 * R, f_c);
         for (friction, rolling) in [(0.0, 0.0), (0.3, 0.01)] {
             let c = cluster(e_mod, gamma, friction, rolling, 0.5);
             println!(
@@ -589,8 +520,8 @@ fn cohesive_clusters_keep_momentum_and_energy_or_stop_clearly() {
 #[test]
 fn strongly_damped_cohesive_cluster_does_not_gain_energy() {
     let (e_mod, gamma) = (1e5, 0.541);
-    let f_c = 1.5 * PI * gamma * R;
-    let d_eq = (f_c / (4.0 / 3.0 * e_star_pp(e_mod) * (0.5 * R).sqrt())).powf(2.0 / 3.0);
+    let f_c = cohesion_force(gamma, R);
+    let d_eq = cohesive_overlap(ice(e_mod).e_star_pair(), 0.5 * R, f_c);
     let c = cluster(e_mod, gamma, 0.0, 0.0, 0.05);
     println!(
         "cohesive cluster, restitution 0.05: largest overlap {:.3} r, energy gain {:.1e} F_C delta_eq, {} contacts, {} limited contact-steps",
@@ -735,7 +666,7 @@ fn walled_corner_and_particles_on_cell_faces_and_vertices() {
         w.evolve(1e-4).unwrap();
     }
     let x = w.particles.pos[idx(&w, id)];
-    let want = hertz_static_overlap(mass() * G / 3f64.sqrt(), R, e_star_pw(e_mod));
+    let want = hertz_static_overlap(ICE.mass() * G / 3f64.sqrt(), R, ice(e_mod).e_star_glass());
     let got = Vec3::repeat(R) - x;
     println!("walled corner: overlaps {:?} r, closed form {:.6e} r, contacts {}", (got / R).as_slice(), want / R, w.stats.contacts);
     for k in 0..3 {
@@ -848,13 +779,13 @@ fn infinite_injection_rate_is_refused() {
 ///   any particle is lost and with every state finite.
 #[test]
 fn step_at_the_rayleigh_limit_runs_stiff_piles_and_stops_soft_ones_clearly() {
-    let tr = rayleigh_time(1e5);
+    let tr = ice(1e5).rayleigh_time();
     let at = |dt: f64| Settings::parse(&dict(1e5, 0.5, 0.5, "", &format!("timeStep {{ deltaT {dt:e}; }}")), "test/demProperties").unwrap();
     assert_eq!(at(tr).dem_time_step().unwrap(), tr);
     let above = at(1.001 * tr).dem_time_step().unwrap_err().to_string();
     assert!(above.contains("stability limit") && above.contains("deltaT"), "{above}");
 
-    let m = mass();
+    let m = ICE.mass();
     let (w, _, stiff) = falling_pile(1e8, 1.0, 0.01);
     let gain = stiff.unwrap_or_else(|e| panic!("stiff pile at the limit: {e}"));
     println!("pile at deltaT = T_R, E 1e8 Pa: energy gain {:.1e} m g r, lost {}", gain / (m * G * R), w.stats.lost);

@@ -2,24 +2,22 @@
 //! overlap each other or a wall; what does not fit is deferred, not lost;
 //! a target solids fraction sets the rate from the flow through the patch.
 
-use rust_dem::{Vec3, World, config::Settings, geometry::FoamMesh};
+mod common;
 
+use rust_dem::{Vec3, World, geometry::FoamMesh};
+
+/// Ice without gravity in a 4 x 4 x 1.2 mm box, patches in x, walls in y,
+/// periodic in z, with the `injection` dictionary's entries.
 fn world(injection: &str) -> World {
-    let s = Settings::parse(
-        &format!(
-            "particles {{ diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
-             contact {{ restitution 0.8; friction 0.1; }}
-             periodic (z);
-             coupling {{ forces (); }}
-             injection {{ {injection} }}"
-        ),
-        "test/demProperties",
-    )
-    .unwrap();
-    let mut w = World::new(s, Vec3::zeros(), std::path::Path::new("/tmp")).unwrap();
+    let text = format!(
+        "particles {{ diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
+         contact {{ restitution 0.8; friction 0.1; }}
+         periodic (z);
+         coupling {{ forces (); }}
+         injection {{ {injection} }}"
+    );
     let mesh = FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 4e-3, 1.2e-3), [4, 4, 1], ["patch", "patch", "wall", "wall", "empty", "empty"]);
-    w.set_mesh(mesh).unwrap();
-    w
+    common::world(&text, Vec3::zeros(), mesh)
 }
 
 fn min_gap(w: &World) -> f64 {
