@@ -104,7 +104,6 @@ fn cohesive_pair_at_rest_settles_at_the_hertz_cohesion_balance() {
 
 // ------------------------------------------------------------------ test 2
 
-/// Dimensionless damping coefficient c of the Hertz dashpot gamma_n = c
 /// One classical Runge-Kutta step of x' = v, v' = acc(x, v).
 fn rk4(x: f64, v: f64, h: f64, acc: &dyn Fn(f64, f64) -> f64) -> (f64, f64) {
     let (k1x, k1v) = (v, acc(x, v));
@@ -114,6 +113,7 @@ fn rk4(x: f64, v: f64, h: f64, acc: &dyn Fn(f64, f64) -> f64) -> (f64, f64) {
     (x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x), v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v))
 }
 
+/// Dimensionless damping coefficient c of the Hertz dashpot gamma_n = c
 /// sqrt(S_n m*) giving restitution `e` without cohesion, found here
 /// independently of the library: x'' = -x^(3/2) - c sqrt(3/2) x^(1/4) x'
 /// (repulsive part clamped at zero), x(0) = 0, x'(0) = 1, e = -x'(exit).
