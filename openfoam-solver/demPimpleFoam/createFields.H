@@ -62,57 +62,17 @@ surfaceScalarField alphaPhi
 );
 alphaPhi.oldTime();
 
-//- Face conductance of the pressure equation (pEqn.H), coupling keyword
-//  faceConductance: linear (pimpleFoam's) or harmonic (series resistances of
-//  the two half cells, for packed beds; needs the Euler ddt scheme)
-const word faceConductance
+//- Face conductance of the pressure equation (pEqn.H): linear or harmonic
+faceConductance conductance
 (
-    dem.properties().subOrEmptyDict("coupling")
-   .getOrDefault<word>("faceConductance", "linear")
+    dem.properties().subOrEmptyDict("coupling"),
+    voidfraction,
+    voidfractionf,
+    U,
+    phi,
+    alphaPhi,
+    p
 );
-if (faceConductance != "linear" && faceConductance != "harmonic")
-{
-    FatalErrorInFunction
-        << "constant/demProperties: coupling.faceConductance '"
-        << faceConductance << "' is not one of (linear harmonic)"
-        << exit(FatalError);
-}
-const bool harmonicConductance = (faceConductance == "harmonic");
-if (harmonicConductance)
-{
-    ITstream& ddtIs = mesh.ddtScheme("ddt(voidfraction,U)");
-    const token scheme(ddtIs);
-    if (!scheme.isWord() || scheme.wordToken() != "Euler")
-    {
-        FatalErrorInFunction
-            << "system/fvSchemes: ddtSchemes gives '" << scheme
-            << "' for ddt(voidfraction,U); coupling.faceConductance harmonic"
-            << " supports only Euler" << exit(FatalError);
-    }
-}
-
-//- The pressure gradient handed to the particles with the harmonic face
-//  conductance (pEqn.H sets it, demCoupling::evolve looks it up by name): the
-//  one consistent with the face fluxes. Linear: fvc::grad(p) in evolve.
-autoPtr<volVectorField> gradpFaces;
-if (harmonicConductance)
-{
-    gradpFaces.reset
-    (
-        new volVectorField
-        (
-            IOobject
-            (
-                "gradpFaces",
-                runTime.timeName(),
-                mesh,
-                IOobject::NO_READ,
-                IOobject::NO_WRITE
-            ),
-            fvc::grad(p)
-        )
-    );
-}
 
 Info<< "Creating the phase-weighted turbulence model\n" << endl;
 autoPtr<PhaseIncompressibleTurbulenceModel<singlePhaseTransportModel>>
@@ -127,3 +87,5 @@ turbulence
         laminarTransport
     )
 );
+
+#include "createFvOptions.H"

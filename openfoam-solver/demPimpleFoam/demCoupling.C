@@ -437,20 +437,11 @@ Foam::demCoupling::~demCoupling()
 void Foam::demCoupling::evolve
 (
     const volVectorField& U,
-    const volScalarField& p,
+    const volVectorField& gradp,
     const dimensionedScalar& rho,
     const volScalarField& nu
 )
 {
-    // With coupling.faceConductance harmonic the solver's flux-consistent
-    // gradient (pEqn.H), else the Gauss gradient
-    const volVectorField gradp
-    (
-        mesh_.foundObject<volVectorField>("gradpFaces")
-      ? mesh_.lookupObject<volVectorField>("gradpFaces")
-      : fvc::grad(p)()
-    );
-
     // curl(U) only when the DEM needs it (lift on): a force switched off
     // costs nothing.
     tmp<volVectorField> tcurlU;
@@ -513,12 +504,21 @@ void Foam::demCoupling::evolve
 void Foam::demCoupling::laminarSwitch
 (
     const surfaceScalarField& alphaPhi,
-    const volScalarField& nu
+    const volScalarField& nu,
+    volScalarField* nutPtr
 )
 {
     if (ReCrit_ <= 0)
     {
         return;
+    }
+    if (!nutPtr)
+    {
+        FatalIOErrorInFunction(couplingDict_)
+            << "laminarSwitch: the turbulence model has no turbulent"
+            << " viscosity nut to switch off (constant/turbulenceProperties"
+            << " is laminar); remove laminarSwitch or choose a RAS model" << nl
+            << exit(FatalIOError);
     }
     const label patchi = mesh_.boundaryMesh().findPatchID(bulkPatch_);
     const scalar flux = mag(gSum(alphaPhi.boundaryField()[patchi]));
@@ -528,11 +528,7 @@ void Foam::demCoupling::laminarSwitch
 
     if (Re_ < ReCrit_)
     {
-        volScalarField& nut =
-            const_cast<volScalarField&>
-            (
-                mesh_.lookupObject<volScalarField>("nut")
-            );
+        volScalarField& nut = *nutPtr;
         nut.primitiveFieldRef() = 0;
         for (auto& pf : nut.boundaryFieldRef())
         {

@@ -149,18 +149,24 @@ public:
     // Member Functions
 
         //- Advance the particles over the coming time step in the fluid
-        //  (U, p) and update voidfraction, Ksl, Us and fExplicit
+        //  (U, grad(p)) and update voidfraction, Ksl, Us and fExplicit
         void evolve
         (
             const volVectorField& U,
-            const volScalarField& p,
+            const volVectorField& gradp,
             const dimensionedScalar& rho,
             const volScalarField& nu
         );
 
-        //- Scale the turbulent viscosity to zero below the critical bulk
-        //  Reynolds number (physics.md section 1)
-        void laminarSwitch(const surfaceScalarField& alphaPhi, const volScalarField& nu);
+        //- Scale the turbulent viscosity nut to zero below the critical
+        //  bulk Reynolds number (physics.md section 1); nutPtr: the
+        //  turbulence model's nut (null for a laminar model)
+        void laminarSwitch
+        (
+            const surfaceScalarField& alphaPhi,
+            const volScalarField& nu,
+            volScalarField* nutPtr
+        );
 
         //- Write the DEM state at OpenFOAM's write times
         void write() const;

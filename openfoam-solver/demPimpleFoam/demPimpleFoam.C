@@ -30,6 +30,8 @@ Description
 #include "pimpleControl.H"
 #include "demCoupling.H"
 #include "plugMonitor.H"
+#include "faceConductance.H"
+#include "fvOptions.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -56,9 +58,14 @@ int main(int argc, char *argv[])
 
     plugMonitor monitor(mesh, dem, p);
 
-    // validate() recomputes nut from k and epsilon: apply the laminar switch
-    // again so that a restarted run continues exactly as it stopped.
-    dem.laminarSwitch(alphaPhi, laminarTransport.nu()());
+    // The model's turbulent viscosity, which the laminar switch sets to zero
+    // below its Reynolds number (the model hands it out read-only; null for
+    // a laminar model). validate() recomputes nut from k and epsilon: apply
+    // the switch again so that a restarted run continues exactly as it
+    // stopped.
+    volScalarField* nutPtr =
+        mesh.getObjectPtr<volScalarField>(turbulence->nut()().name());
+    dem.laminarSwitch(alphaPhi, laminarTransport.nu()(), nutPtr);
 
     Info<< "\nStarting time loop\n" << endl;
 
@@ -89,7 +96,7 @@ int main(int argc, char *argv[])
             {
                 laminarTransport.correct();
                 turbulence->correct();
-                dem.laminarSwitch(alphaPhi, laminarTransport.nu()());
+                dem.laminarSwitch(alphaPhi, laminarTransport.nu()(), nutPtr);
             }
         }
 
