@@ -43,16 +43,49 @@ short_orifice_case() {
 
 # The short coupled run of the orifice tutorial several tests look at: to
 # t = 0.02 s, injection from 0.002 s at 5e4 /s (~400-900 particles near the
-# inlet), into $1. Prints the check; returns non-zero when the run failed.
+# inlet). It is run once per suite: tests/run-tests sets $DEMTEST_SHARED to
+# a scratch folder of its own, where the first test that asks builds the run
+# in a folder named after shared_run_key (the solver, the DEM library, the
+# tutorial and this recipe), so that a run of another build is never reused;
+# every test gets its own copy in $1. A test run alone builds it in its own
+# scratch folder. Prints the check; returns non-zero when the run failed.
 short_coupled_run() {
-    local case=$1
-    short_orifice_case "$case" 0.02 0.01 0.002 50000
-    if run_in "$case" blockMesh && run_in "$case" demPimpleFoam; then
-        ok "coupled run of orificePlug2D to t = 0.02 s"
+    local case=$1 store=${DEMTEST_SHARED:-$SCRATCH/shared} run build how
+    run=$store/coupled-$(shared_run_key) || return 1
+    if [ -f "$run/.complete" ]; then
+        how="the suite's shared run, reused"
     else
-        not_ok "coupled run of orificePlug2D to t = 0.02 s" "$(tail -20 "$case"/log.* 2>/dev/null)"
-        return 1
+        how="the suite's shared run, built here"
+        [ -n "${DEMTEST_SHARED:-}" ] || how="built here"
+        mkdir -p "$store"
+        build=$(mktemp -d "$store/building.XXXXXX")
+        short_orifice_case "$build/case" 0.02 0.01 0.002 50000
+        if run_in "$build/case" blockMesh && run_in "$build/case" demPimpleFoam; then
+            touch "$build/case/.complete"
+            rm -rf "$run"
+            mv "$build/case" "$run"
+            rm -rf "$build"
+        else
+            not_ok "coupled run of orificePlug2D to t = 0.02 s" "$(tail -20 "$build/case"/log.* 2>/dev/null)"
+            rm -rf "$build"
+            return 1
+        fi
     fi
+    cp -a "$run" "$case" && rm -f "$case/.complete"
+    ok "coupled run of orificePlug2D to t = 0.02 s ($how)"
+}
+
+# What the shared run depends on: the solver and the DEM library it loads,
+# the tutorial's files and the recipe (the functions above), as one sha256.
+shared_run_key() {
+    local solver lib
+    solver=$(command -v demPimpleFoam) || { echo "demPimpleFoam not on PATH" >&2; return 1; }
+    lib=${RUST_DEM_LIBRARY:-$(dirname "$solver")/../lib/librust_dem.so}
+    {
+        sha256sum "$solver" "$lib" | cut -d' ' -f1
+        (cd "$REPO/tutorials/orificePlug2D" && find . -type f | LC_ALL=C sort | xargs sha256sum)
+        declare -f short_orifice_case short_coupled_run
+    } | sha256sum | cut -c1-16
 }
 
 # Run a program in a case folder, output to log.NAME; returns its exit code.

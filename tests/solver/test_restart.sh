@@ -3,10 +3,9 @@
 # it ends in the same DEM state as the uninterrupted run.
 . "$(dirname "$0")/../lib.sh"
 scratch
+# The uninterrupted run: the suite's short coupled run (tests/lib.sh).
 a=$SCRATCH/straight
-short_orifice_case "$a" 0.02 0.01 0.002 50000
-run_in "$a" blockMesh && run_in "$a" demPimpleFoam ||
-    { not_ok "uninterrupted run" "$(tail -15 "$a/log.demPimpleFoam")"; finish; }
+short_coupled_run "$a" || finish
 
 b=$SCRATCH/restarted
 mkdir -p "$b"

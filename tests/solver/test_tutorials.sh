@@ -4,10 +4,13 @@
 . "$(dirname "$0")/../lib.sh"
 scratch
 for t in settlingSphere voidfraction; do
-    [ -d "$REPO/tutorials/$t" ] || continue
+    if [ ! -x "$REPO/tutorials/$t/Allrun" ]; then
+        not_ok "tutorials/$t is there" "expected $REPO/tutorials/$t/Allrun"
+        continue
+    fi
     cp -r "$REPO/tutorials/$t" "$SCRATCH/$t"
-    if out=$("$SCRATCH/$t/Allrun" 2>&1); then
-        ok "tutorials/$t: $(grep -c '^ok' <<< "$out") checks against closed form"
+    if out=$("$SCRATCH/$t/Allrun" 2>&1) && n=$(grep -c '^ok' <<< "$out"); then
+        ok "tutorials/$t: $n checks against closed form"
     else
         not_ok "tutorials/$t" "$(tail -8 <<< "$out")"
     fi
