@@ -19,6 +19,7 @@ surfaceScalarField Dp("Dp", kf/voidfractionf);
 // Update the pressure BCs to ensure flux consistency
 constrainPressure(p, U, phiHbyA, Dp);
 
+// Non-orthogonal pressure corrector loop
 while (pimple.correctNonOrthogonal())
 {
     // d(alpha)/dt + div(alphaf phi) = 0 with phi = phiHbyA - Dp snGrad(p) |Sf|
@@ -43,6 +44,7 @@ alphaPhi = voidfractionf*phi;
 
 #include "continuityErrs.H"
 
+// Explicitly relax pressure for momentum corrector
 p.relax();
 
 conductance.correctU(HbyA, rAU, phiHbyA, kf);
