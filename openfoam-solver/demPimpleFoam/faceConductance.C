@@ -28,10 +28,7 @@ Foam::faceConductance::faceConductance
     const volScalarField& p
 )
 :
-    scheme_
-    (
-        schemeNames.getOrDefault("faceConductance", couplingDict, scheme::linear)
-    ),
+    scheme_(scheme::linear),
     alpha_(alpha),
     alphaf_(alphaf),
     U_(U),
@@ -39,6 +36,18 @@ Foam::faceConductance::faceConductance
     alphaPhi_(alphaPhi),
     p_(p)
 {
+    const word name
+    (
+        couplingDict.getOrDefault<word>("faceConductance", schemeNames[scheme_])
+    );
+    if (!schemeNames.found(name))
+    {
+        FatalIOErrorInFunction(couplingDict)
+            << "coupling.faceConductance '" << name << "' is not one of "
+            << schemeNames << nl << exit(FatalIOError);
+    }
+    scheme_ = schemeNames[name];
+
     if (!harmonic())
     {
         return;
