@@ -56,6 +56,15 @@ expect_failure "outlet patch missing from the mesh is named" \
 expect_failure "laminarSwitch patch missing from the mesh is named" \
     "set_entry coupling.laminarSwitch.patch entry" \
     "entry" "laminarSwitch"
+expect_failure "laminarSwitch with a laminar turbulence model says there is no nut" \
+    "foamDictionary -entry simulationType -set laminar constant/turbulenceProperties > /dev/null" \
+    "laminarSwitch" "no turbulent viscosity nut" "laminar"
+expect_failure "unknown faceConductance is named with the valid ones" \
+    "set_entry coupling.faceConductance harmonc" \
+    "coupling.faceConductance 'harmonc'" "linear harmonic"
+expect_failure "harmonic faceConductance with a ddt scheme other than Euler is refused" \
+    "set_entry coupling.faceConductance harmonic; foamDictionary -entry ddtSchemes.default -set backward system/fvSchemes > /dev/null" \
+    "ddt(voidfraction,U)" "backward" "only Euler"
 expect_failure "DEM step above the stability limit states the limit" \
     "foamDictionary -entry timeStep.deltaT -add 1e-3 $props > /dev/null" \
     "stability limit" "Rayleigh time"
