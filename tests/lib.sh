@@ -50,7 +50,7 @@ short_orifice_case() {
 # every test gets its own copy in $1. A test run alone builds it in its own
 # scratch folder. Prints the check; returns non-zero when the run failed.
 short_coupled_run() {
-    local case=$1 store=${DEMTEST_SHARED:-$SCRATCH/shared} run build how
+    local case=$1 store=${DEMTEST_SHARED:-${SCRATCH:?call scratch first}/shared} run build how
     run=$store/coupled-$(shared_run_key) || return 1
     if [ -f "$run/.complete" ]; then
         how="the suite's shared run, reused"
