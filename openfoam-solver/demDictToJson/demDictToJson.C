@@ -1,0 +1,100 @@
+/*---------------------------------------------------------------------------*\
+    demPimpleFoam: CFD-DEM coupling of OpenFOAM v1912 with the rust-dem library.
+    License: GPL-3.0-or-later (as OpenFOAM).
+
+Application
+    demDictToJson
+
+Description
+    Reads an OpenFOAM dictionary file with OpenFOAM's own reader (#include,
+    $var, ${var}, $..var, $:a.b, #eval, #inputMode, regular-expression
+    keywords, merged sub-dictionaries) and prints the expanded tree as JSON
+    (see dictToJson.H). rust-dem reads its settings and the case files it
+    needs through this utility, so that the solver and the rust-dem command
+    see the same settings.
+
+    \verbatim
+    demDictToJson CASE/constant/demProperties
+    \endverbatim
+
+    Exit status 0 with the JSON on stdout; 1 with OpenFOAM's message (file
+    and line) on stderr when the file cannot be read or parsed; 2 on a
+    wrong command line.
+
+\*---------------------------------------------------------------------------*/
+
+#include "dictToJson.H"
+#include "IFstream.H"
+#include "OSspecific.H"
+#include "error.H"
+#include "uncollatedFileOperation.H"
+
+#include <iostream>
+
+// * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
+
+int main(int argc, char* argv[])
+{
+    using namespace Foam;
+
+    if (argc != 2 || argv[1][0] == '-')
+    {
+        std::cerr
+            << "usage: demDictToJson FILE\n"
+            << "    prints the OpenFOAM dictionary FILE, expanded, as JSON\n";
+        return 2;
+    }
+
+    fileName file(argv[1]);
+    file.toAbsolute();
+    if (!isFile(file))
+    {
+        std::cerr << "cannot read dictionary file " << file
+            << ": no such file\n";
+        return 1;
+    }
+
+    // $FOAM_CASE and <case> in #include lines: the case of
+    // CASE/constant/FILE or CASE/system/FILE
+    if (getEnv("FOAM_CASE").empty())
+    {
+        setEnv("FOAM_CASE", file.path().path(), true);
+    }
+
+    // The JSON alone on stdout: a quiet file handler (the default one
+    // announces itself there)
+    autoPtr<fileOperation> handler
+    (
+        new fileOperations::uncollatedFileOperation(false)
+    );
+    fileHandler(handler);
+
+    FatalError.throwExceptions();
+    FatalIOError.throwExceptions();
+    try
+    {
+        IFstream is(file);
+        const dictionary dict(is);
+        std::cout << dictToJson(file)(dict);
+    }
+    catch (const IOerror& e)
+    {
+        std::cerr << e.ioFileName();
+        if (e.ioStartLineNumber() > 0)
+        {
+            std::cerr << " line " << e.ioStartLineNumber();
+        }
+        std::cerr << ": " << e.message() << '\n';
+        return 1;
+    }
+    catch (const error& e)
+    {
+        std::cerr << file << ": " << e.message() << '\n';
+        return 1;
+    }
+
+    return 0;
+}
+
+
+// ************************************************************************* //
