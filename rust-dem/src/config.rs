@@ -1,20 +1,21 @@
 //! Settings read from `constant/demProperties` (OpenFOAM dictionary syntax).
 //!
-//! Every sub-model is chosen by keyword and becomes an enum variant with named
-//! coefficients. Unknown keywords, unknown model names and physically
-//! impossible values are refused with the file, the keyword and what is allowed.
+//! OpenFOAM reads the file (its whole syntax: `#include`, `$var`, `#eval`,
+//! merged sub-dictionaries ...) and hands the expanded tree over as JSON
+//! ([`tree`]); serde builds the dictionaries of [`raw`] from it and this
+//! module the [`Settings`]. Every sub-model is chosen by keyword and becomes
+//! an enum variant with named coefficients. Unknown keywords, unknown model
+//! names and physically impossible values are refused with the file, the
+//! line, the keyword and what is allowed.
+
+mod raw;
+pub mod tree;
 
 use crate::Vec3;
-use crate::dict::Dict;
 use crate::error::{DemError, Result};
 pub use crate::monitor::MonitorProps;
 use std::path::{Path, PathBuf};
-
-/// Top-level keywords of demProperties. `coupling` is shared with the solver.
-const TOP_KEYS: &[&str] = &[
-    "FoamFile", "particles", "walls", "contact", "timeStep", "periodic", "injection", "coupling",
-    "output", "threads", "fluidViscosity", "neighbourList", "initialParticles", "monitor",
-];
+pub use tree::Dict;
 
 /// Mechanical properties of the (monodisperse) particles.
 #[derive(Debug, Clone)]
@@ -282,30 +283,29 @@ pub struct OutputProps {
     pub cloud: Option<String>,
 }
 
+
 impl OutputProps {
     /// The cloud name used when `cloudName` is not given.
     pub const DEFAULT_CLOUD_NAME: &'static str = "demCloud";
 
-    /// Read `output { vtk on; cloud on; cloudName demCloud; }`; every entry
-    /// is optional and both outputs are on by default.
-    fn from_dict(d: Option<&Dict>) -> Result<OutputProps> {
-        let Some(d) = d else {
+    /// `output { vtk on; cloud on; cloudName demCloud; }`; every entry is
+    /// optional and both outputs are on by default.
+    fn from_raw(o: Option<raw::Output>, top: &Dict) -> Result<OutputProps> {
+        let Some(o) = o else {
             return Ok(OutputProps { vtk: true, cloud: Some(Self::DEFAULT_CLOUD_NAME.into()) });
         };
-        d.check_keys(&["vtk", "cloud", "cloudName"])?;
-        let name = d.word_or("cloudName", Self::DEFAULT_CLOUD_NAME)?;
+        let name = o.cloud_name.unwrap_or_else(|| Self::DEFAULT_CLOUD_NAME.into());
         if let Err(why) = crate::cloud::check_name(&name) {
             return Err(DemError::Input(format!(
-                "{}, dictionary '{}': 'cloudName {}' is not a valid cloud name: {}. It becomes the folder \
+                "{}: 'cloudName {}' is not a valid cloud name: {}. It becomes the folder \
                  <time>/lagrangian/<cloudName>, e.g. 'cloudName {};'",
-                d.source(),
-                d.scope(),
+                sub(top, "output").place_of("cloudName"),
                 name,
                 why,
                 Self::DEFAULT_CLOUD_NAME
             )));
         }
-        Ok(OutputProps { vtk: d.switch_or("vtk", true)?, cloud: d.switch_or("cloud", true)?.then_some(name) })
+        Ok(OutputProps { vtk: o.vtk.unwrap_or(true), cloud: o.cloud.unwrap_or(true).then_some(name) })
     }
 }
 
@@ -345,81 +345,154 @@ pub struct Settings {
     pub monitor: Option<MonitorProps>,
 }
 
+/// The sub-dictionary `key` of `d` (for the place of a message; empty when absent).
+fn sub(d: &Dict, key: &str) -> Dict {
+    d.sub_dict(key).unwrap_or_else(|| d.clone())
+}
+
+fn input(place: String, what: &str) -> DemError {
+    DemError::Input(format!("{place}: {what}"))
+}
+
 /// The `monitor` dictionary. The solver reads `pressurePatches` and
 /// `calibration` itself; they are checked here so that `rust-dem check`
 /// catches their mistakes too.
-fn monitor_props(d: &Dict) -> Result<MonitorProps> {
-    d.check_keys(&["patch", "pressurePatches", "blockedFraction", "window", "stopWhenBlocked", "depositSpeed", "progressInterval", "calibration"])?;
-    let def = MonitorProps::default();
-    if d.contains("pressurePatches") {
-        let w = d.words("pressurePatches")?;
+fn monitor_props(m: raw::Monitor, d: &Dict) -> Result<MonitorProps> {
+    if let Some(w) = &m.pressure_patches {
         if w.len() != 2 {
-            return Err(DemError::Input(format!(
-                "{}, dictionary 'monitor': 'pressurePatches' needs two patch names (upstream downstream), got {}",
-                d.source(),
-                w.len()
-            )));
+            return Err(input(d.place_of("pressurePatches"), &format!("'pressurePatches' needs two patch names (upstream downstream), got {}", w.len())));
         }
     }
-    if let Some(c) = d.sub_dict_opt("calibration") {
-        c.check_keys(&["meanVelocity", "interval", "relaxation", "until"])?;
-        positive(c, "meanVelocity", c.scalar("meanVelocity")?)?;
-        positive(c, "interval", c.scalar_or("interval", 0.05)?)?;
-        in_range(c, "relaxation", c.scalar_or("relaxation", 0.5)?, 1e-3, 1.0, "(0, 1]")?;
-        if c.contains("until") {
-            c.scalar("until")?;
-        }
-    }
+    let def = MonitorProps::default();
     Ok(MonitorProps {
-        patch: d.word_or("patch", &def.patch)?,
-        blocked_fraction: in_range(d, "blockedFraction", d.scalar_or("blockedFraction", def.blocked_fraction)?, 1e-6, 0.999, "(0, 1)")?,
-        window: positive(d, "window", d.scalar_or("window", def.window)?)?,
-        stop_when_blocked: d.switch_or("stopWhenBlocked", def.stop_when_blocked)?,
-        deposit_speed: positive(d, "depositSpeed", d.scalar_or("depositSpeed", def.deposit_speed)?)?,
-        progress_interval: positive(d, "progressInterval", d.scalar_or("progressInterval", def.progress_interval)?)?,
+        patch: m.patch.unwrap_or(def.patch),
+        blocked_fraction: m.blocked_fraction.map_or(def.blocked_fraction, raw::Ranged::get),
+        window: m.window.map_or(def.window, raw::Ranged::get),
+        stop_when_blocked: m.stop_when_blocked.unwrap_or(def.stop_when_blocked),
+        deposit_speed: m.deposit_speed.map_or(def.deposit_speed, raw::Ranged::get),
+        progress_interval: m.progress_interval.map_or(def.progress_interval, raw::Ranged::get),
     })
 }
 
-fn positive(d: &Dict, key: &str, v: f64) -> Result<f64> {
-    if v > 0.0 {
-        Ok(v)
-    } else {
-        Err(DemError::Input(format!(
-            "{}, dictionary '{}': '{} {}' must be positive",
-            d.source(),
-            d.scope(),
-            key,
-            v
-        )))
-    }
+fn contact_props(c: raw::Contact, d: &Dict) -> Result<ContactProps> {
+    let normal = match c.normal_model.unwrap_or(raw::Normal::Hertz) {
+        raw::Normal::Hertz => NormalModel::Hertz,
+        raw::Normal::Linear => {
+            let k_n = c.normal_stiffness.ok_or_else(|| input(d.place(), "keyword 'normalStiffness' is missing (normalModel linear needs it) [N/m]"))?.get();
+            let ratio = c.tangential_stiffness_ratio.map_or(2.0 / 7.0, raw::Ranged::get);
+            NormalModel::Linear { k_n, k_t: ratio * k_n }
+        }
+    };
+    let wall_ratio = c.wall_ratio.map_or(1.0, raw::Ranged::get);
+    let friction = c.friction.get();
+    let cohesion = match c.cohesion_model.unwrap_or(raw::Cohesion::None) {
+        raw::Cohesion::None => CohesionModel::None,
+        raw::Cohesion::Constant => {
+            let energy = c.cohesion_energy.ok_or_else(|| input(d.place(), "keyword 'cohesionEnergy' is missing (cohesionModel constant needs it) [J/m2]"))?.get();
+            CohesionModel::Constant {
+                energy,
+                wall_energy: c.wall_cohesion_energy.map_or(wall_ratio * energy, raw::Ranged::get),
+                radius: match c.cohesion_radius.unwrap_or(raw::CohesionRadius::Particle) {
+                    raw::CohesionRadius::Effective => CohesionRadius::Effective,
+                    raw::CohesionRadius::Particle => CohesionRadius::Particle,
+                },
+            }
+        }
+    };
+    let lubrication = match c.lubrication {
+        None | Some(raw::Lubrication::None) => Lubrication::None,
+        Some(raw::Lubrication::Joseph { dry_restitution, coefficient, roughness_ratio, critical_stokes, low_restitution }) => Lubrication::Joseph {
+            dry_restitution: dry_restitution.map_or(0.8, raw::Ranged::get),
+            coefficient: coefficient.map_or(1.8, raw::Ranged::get),
+            roughness_ratio: roughness_ratio.map_or(1e-3, raw::Ranged::get),
+            critical_stokes: critical_stokes.map_or(17.0, raw::Ranged::get),
+            low_restitution: low_restitution.map_or(0.05, raw::Ranged::get),
+        },
+    };
+    let temperature = match c.temperature {
+        None => None,
+        Some(t) => {
+            if t.table.is_empty() || t.table.windows(2).any(|w| w[1].0 < w[0].0) {
+                return Err(input(sub(d, "temperature").place_of("table"), "'table' must hold (time temperature) pairs in increasing time"));
+            }
+            let pair = |l: Option<raw::Linear>| l.map(|raw::Linear(a, b)| (a, b));
+            Some(TemperatureProps { table: t.table, cohesion: pair(t.cohesion_energy), friction: pair(t.friction) })
+        }
+    };
+    let restitution = c.restitution.get();
+    Ok(ContactProps {
+        normal,
+        restitution,
+        tangential_restitution: c.tangential_restitution.map_or(restitution, raw::Ranged::get),
+        wall_ratio,
+        lubrication,
+        temperature,
+        friction,
+        wall_friction: c.wall_friction.map_or(wall_ratio * friction, raw::Ranged::get),
+        rolling_friction: c.rolling_friction.map_or(0.0, raw::Ranged::get),
+        cohesion,
+        overlap_warning: c.overlap_warning.map_or(0.5, raw::Ranged::get),
+    })
 }
 
-fn in_range(d: &Dict, key: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<f64> {
-    if v >= lo && v <= hi {
-        Ok(v)
-    } else {
-        Err(DemError::Input(format!(
-            "{}, dictionary '{}': '{} {}' is outside the allowed range {}",
-            d.source(),
-            d.scope(),
-            key,
-            v,
-            what
-        )))
+fn injection_props(i: raw::Injection, d: &Dict) -> Result<InjectionProps> {
+    let region = match i.region {
+        Some([lo, hi]) if (0..3).all(|k| hi[k] > lo[k]) => Some((Vec3::from(lo), Vec3::from(hi))),
+        Some(_) => return Err(input(d.place_of("region"), "'region' must be ((xmin ymin zmin) (xmax ymax zmax)) with max > min")),
+        None => None,
+    };
+    if region.is_some() == i.patch.is_some() {
+        return Err(input(d.place(), "give exactly one of 'patch' (inlet patch name) or 'region' (a box)"));
     }
+    if region.is_some() && i.solids_fraction.is_some() {
+        return Err(input(d.place(), "'solidsFraction' needs a 'patch' (the flow rate through it); use 'rate' with a region"));
+    }
+    let rate = match (i.rate, i.solids_fraction) {
+        (Some(r), None) => InjectionRate::Fixed(r.get()),
+        (None, Some(phi)) => InjectionRate::SolidsFraction(phi.get()),
+        _ => return Err(input(d.place(), "give exactly one of 'rate' (particles per second) or 'solidsFraction' (volume fraction of the inflow)")),
+    };
+    Ok(InjectionProps {
+        patch: i.patch.unwrap_or_default(),
+        region,
+        rate,
+        start_time: i.start_time.unwrap_or(0.0),
+        end_time: i.end_time.unwrap_or(f64::MAX),
+        velocity: match i.velocity.unwrap_or(raw::Velocity::Fluid) {
+            raw::Velocity::Fluid => InjectionVelocity::Fluid,
+            raw::Velocity::MeanFlow => InjectionVelocity::MeanFlow,
+            raw::Velocity::Fixed(v) => InjectionVelocity::Fixed(Vec3::from(v)),
+        },
+        seed: i.seed.unwrap_or(1).unsigned_abs(),
+    })
 }
 
-fn poisson(d: &Dict, key: &str, v: f64) -> Result<f64> {
-    if v > -1.0 && v < 0.5 {
-        Ok(v)
-    } else {
-        Err(DemError::Input(format!(
-            "{}, dictionary '{}': '{} {}' is outside the allowed range (-1, 0.5)",
-            d.source(),
-            d.scope(),
-            key,
-            v
-        )))
+fn coupling_props(c: Option<raw::Coupling>) -> CouplingProps {
+    let Some(c) = c else {
+        return CouplingProps {
+            void_fraction: VoidFractionModel::Divided,
+            alpha_min: 0.3,
+            smoothing: 0,
+            forces: FluidForces { drag: true, pressure_gradient: true, lift: false, di_felice: false, interpolate: false },
+            outlet_patches: vec![],
+        };
+    };
+    let forces = c.forces.unwrap_or_else(|| vec![raw::Force::Drag, raw::Force::PressureGradient]);
+    CouplingProps {
+        void_fraction: match c.void_fraction_model.unwrap_or(raw::VoidFraction::Divided) {
+            raw::VoidFraction::Divided => VoidFractionModel::Divided,
+            raw::VoidFraction::Centre => VoidFractionModel::Centre,
+        },
+        alpha_min: c.alpha_min.map_or(0.3, raw::Ranged::get),
+        smoothing: c.smoothing.unwrap_or(0),
+        forces: FluidForces {
+            drag: forces.contains(&raw::Force::Drag),
+            pressure_gradient: forces.contains(&raw::Force::PressureGradient),
+            lift: forces.contains(&raw::Force::Lift),
+            di_felice: c.drag_correction == Some(raw::DragCorrection::DiFelice),
+            interpolate: c.fluid_velocity == Some(raw::FluidVelocity::Interpolated),
+        },
+        outlet_patches: c.outlet_patches.unwrap_or_default(),
     }
 }
 
@@ -431,325 +504,68 @@ impl Settings {
 
     /// Settings from dictionary text (`source` names it in messages).
     pub fn parse(text: &str, source: &str) -> Result<Settings> {
-        let dict = Dict::parse(text, source)?;
-        Self::from_dict(&dict, Path::new(source))
+        Self::from_tree(&Dict::parse(text, source)?)
     }
 
-    /// Read a settings file.
+    /// Read a settings file (with OpenFOAM's reader, see [`tree`]).
     pub fn read_file(path: &Path) -> Result<Settings> {
-        let dict = Dict::read_file(path)?;
-        Self::from_dict(&dict, path)
+        Self::from_tree(&Dict::read_file(path)?)
     }
 
-    /// Build the settings from a parsed dictionary.
-    pub fn from_dict(top: &Dict, path: &Path) -> Result<Settings> {
-        top.check_keys(TOP_KEYS)?;
+    /// Settings from the JSON tree of the converter (as the solver passes it).
+    pub fn from_json(text: &str) -> Result<Settings> {
+        Self::from_tree(&Dict::from_json(text)?)
+    }
 
-        let d = top.sub_dict("particles")?;
-        d.check_keys(&["diameter", "density", "youngsModulus", "poissonsRatio"])?;
+    /// Build the settings from the expanded dictionary.
+    pub fn from_tree(top: &Dict) -> Result<Settings> {
+        let t: raw::Top = top.deserialize()?;
+        let p = t.particles;
         let particles = ParticleProps {
-            diameter: positive(d, "diameter", d.scalar("diameter")?)?,
-            density: positive(d, "density", d.scalar("density")?)?,
-            youngs_modulus: positive(d, "youngsModulus", d.scalar("youngsModulus")?)?,
-            poissons_ratio: poisson(d, "poissonsRatio", d.scalar("poissonsRatio")?)?,
+            diameter: p.diameter.get(),
+            density: p.density.get(),
+            youngs_modulus: p.youngs_modulus.get(),
+            poissons_ratio: p.poissons_ratio.get(),
         };
-
-        let walls = match top.sub_dict_opt("walls") {
-            Some(d) => {
-                d.check_keys(&["patches", "stl", "youngsModulus", "poissonsRatio"])?;
-                let stl = match d.tokens("stl") {
-                    Ok([crate::dict::Token::List(items)]) => items
-                        .iter()
-                        .map(|t| match t {
-                            crate::dict::Token::Str(s) | crate::dict::Token::Word(s) => Ok(PathBuf::from(s)),
-                            _ => Err(DemError::Input(format!("{}, dictionary 'walls': 'stl' must list file names, e.g. stl (\"plate.stl\");", d.source()))),
-                        })
-                        .collect::<Result<Vec<_>>>()?,
-                    Ok(_) => return Err(DemError::Input(format!("{}, dictionary 'walls': 'stl' must list file names, e.g. stl (\"plate.stl\");", d.source()))),
-                    Err(_) => Vec::new(),
-                };
-                WallProps {
-                    stl,
-                    patches: if d.contains("patches") { Some(d.words("patches")?) } else { None },
-                    youngs_modulus: positive(d, "youngsModulus", d.scalar_or("youngsModulus", 6.3e10)?)?,
-                    poissons_ratio: poisson(d, "poissonsRatio", d.scalar_or("poissonsRatio", 0.23)?)?,
-                }
-            }
+        let p_diameter = particles.diameter;
+        let walls = match t.walls {
+            Some(w) => WallProps {
+                patches: w.patches,
+                stl: w.stl.unwrap_or_default().into_iter().map(PathBuf::from).collect(),
+                youngs_modulus: w.youngs_modulus.map_or(6.3e10, raw::Ranged::get),
+                poissons_ratio: w.poissons_ratio.map_or(0.23, raw::Ranged::get),
+            },
             None => WallProps { patches: None, stl: Vec::new(), youngs_modulus: 6.3e10, poissons_ratio: 0.23 },
         };
-
-        let d = top.sub_dict("contact")?;
-        d.check_keys(&[
-            "normalModel", "normalStiffness", "tangentialStiffnessRatio", "restitution",
-            "tangentialRestitution", "friction", "wallFriction", "rollingFriction", "wallRatio",
-            "cohesionModel", "cohesionEnergy", "wallCohesionEnergy", "cohesionRadius",
-            "lubrication", "temperature", "overlapWarning",
-        ])?;
-        let normal = match d.selection_or("normalModel", &["hertz", "linear"], "hertz")?.as_str() {
-            "linear" => {
-                let k_n = positive(d, "normalStiffness", d.scalar("normalStiffness")?)?;
-                let ratio = positive(d, "tangentialStiffnessRatio", d.scalar_or("tangentialStiffnessRatio", 2.0 / 7.0)?)?;
-                NormalModel::Linear { k_n, k_t: ratio * k_n }
-            }
-            _ => NormalModel::Hertz,
+        let contact = contact_props(t.contact, &sub(top, "contact"))?;
+        let time_step = TimeStepProps {
+            rayleigh_fraction: t.time_step.as_ref().and_then(|s| s.rayleigh_fraction).map_or(0.2, raw::Ranged::get),
+            delta_t: t.time_step.as_ref().and_then(|s| s.delta_t).map(raw::Ranged::get),
         };
-        let wall_ratio = in_range(d, "wallRatio", d.scalar_or("wallRatio", 1.0)?, 0.0, 1.0, "[0, 1]")?;
-        let friction = d.scalar("friction")?;
-        let cohesion = match d.selection_or("cohesionModel", &["none", "constant"], "none")?.as_str() {
-            "constant" => {
-                let energy = d.scalar("cohesionEnergy")?;
-                in_range(d, "cohesionEnergy", energy, 0.0, f64::MAX, "[0, inf)")?;
-                let wall_energy = d.scalar_or("wallCohesionEnergy", wall_ratio * energy)?;
-                in_range(d, "wallCohesionEnergy", wall_energy, 0.0, f64::MAX, "[0, inf)")?;
-                let radius =
-                    match d.selection_or("cohesionRadius", &["effective", "particle"], "particle")?.as_str() {
-                        "effective" => CohesionRadius::Effective,
-                        _ => CohesionRadius::Particle,
-                    };
-                CohesionModel::Constant { energy, wall_energy, radius }
-            }
-            _ => CohesionModel::None,
-        };
-        let lubrication = match d.sub_dict_opt("lubrication") {
-            None => Lubrication::None,
-            Some(l) => {
-                l.check_keys(&["model", "dryRestitution", "coefficient", "roughnessRatio", "criticalStokes", "lowRestitution"])?;
-                match l.selection("model", &["none", "joseph"])?.as_str() {
-                    "joseph" => Lubrication::Joseph {
-                        dry_restitution: in_range(l, "dryRestitution", l.scalar_or("dryRestitution", 0.8)?, 1e-6, 1.0, "(0, 1]")?,
-                        coefficient: positive(l, "coefficient", l.scalar_or("coefficient", 1.8)?)?,
-                        roughness_ratio: in_range(l, "roughnessRatio", l.scalar_or("roughnessRatio", 1e-3)?, 1e-12, 1.0, "(0, 1]")?,
-                        critical_stokes: positive(l, "criticalStokes", l.scalar_or("criticalStokes", 17.0)?)?,
-                        low_restitution: in_range(l, "lowRestitution", l.scalar_or("lowRestitution", 0.05)?, 1e-6, 1.0, "(0, 1]")?,
-                    },
-                    _ => Lubrication::None,
-                }
-            }
-        };
-        let temperature = match d.sub_dict_opt("temperature") {
-            None => None,
-            Some(t) => {
-                t.check_keys(&["table", "cohesionEnergy", "friction"])?;
-                let table = t.scalar_pairs("table")?;
-                if table.is_empty() || table.windows(2).any(|w| w[1].0 < w[0].0) {
-                    return Err(DemError::Input(format!(
-                        "{}, dictionary 'contact/temperature': 'table' must hold (time temperature) pairs in increasing time",
-                        t.source()
-                    )));
-                }
-                let pair = |key: &str| -> Result<Option<(f64, f64)>> {
-                    if !t.contains(key) {
-                        return Ok(None);
-                    }
-                    let v = t.scalar_pairs(key).ok().filter(|v| v.len() == 1);
-                    match v {
-                        Some(v) => Ok(Some(v[0])),
-                        None => {
-                            let tok = t.tokens(key)?;
-                            match tok {
-                                [crate::dict::Token::List(l)] if l.len() == 2 => match (&l[0], &l[1]) {
-                                    (crate::dict::Token::Number(a), crate::dict::Token::Number(b)) => Ok(Some((*a, *b))),
-                                    _ => Err(DemError::Input(format!("{}, dictionary 'contact/temperature': '{key}' must be (a b) for a + b T", t.source()))),
-                                },
-                                _ => Err(DemError::Input(format!("{}, dictionary 'contact/temperature': '{key}' must be (a b) for a + b T", t.source()))),
-                            }
-                        }
-                    }
-                };
-                Some(TemperatureProps { table, cohesion: pair("cohesionEnergy")?, friction: pair("friction")? })
-            }
-        };
-        let restitution = in_range(d, "restitution", d.scalar("restitution")?, 1e-6, 1.0, "(0, 1]")?;
-        let contact = ContactProps {
-            normal,
-            restitution,
-            tangential_restitution: in_range(d, "tangentialRestitution", d.scalar_or("tangentialRestitution", restitution)?, 1e-6, 1.0, "(0, 1]")?,
-            wall_ratio,
-            lubrication,
-            temperature,
-            friction: in_range(d, "friction", friction, 0.0, f64::MAX, "[0, inf)")?,
-            wall_friction: in_range(d, "wallFriction", d.scalar_or("wallFriction", wall_ratio * friction)?, 0.0, f64::MAX, "[0, inf)")?,
-            rolling_friction: in_range(d, "rollingFriction", d.scalar_or("rollingFriction", 0.0)?, 0.0, f64::MAX, "[0, inf)")?,
-            cohesion,
-            overlap_warning: positive(d, "overlapWarning", d.scalar_or("overlapWarning", 0.5)?)?,
-        };
-
-        let time_step = match top.sub_dict_opt("timeStep") {
-            Some(d) => {
-                d.check_keys(&["rayleighFraction", "deltaT"])?;
-                TimeStepProps {
-                    rayleigh_fraction: in_range(d, "rayleighFraction", d.scalar_or("rayleighFraction", 0.2)?, 1e-6, 1.0, "(0, 1]")?,
-                    delta_t: if d.contains("deltaT") { Some(positive(d, "deltaT", d.scalar("deltaT")?)?) } else { None },
-                }
-            }
-            None => TimeStepProps { rayleigh_fraction: 0.2, delta_t: None },
-        };
-
         let mut periodic = [false; 3];
-        if top.contains("periodic") {
-            for w in top.words("periodic")? {
-                match w.as_str() {
-                    "x" => periodic[0] = true,
-                    "y" => periodic[1] = true,
-                    "z" => periodic[2] = true,
-                    other => {
-                        return Err(DemError::Input(format!(
-                            "{}: keyword 'periodic' has unknown axis '{}'; allowed values: x, y, z",
-                            top.source(),
-                            other
-                        )));
-                    }
-                }
-            }
+        for axis in t.periodic.unwrap_or_default() {
+            periodic[axis as usize] = true;
         }
-
-        let injection = match top.sub_dict_opt("injection") {
-            Some(d) => {
-                d.check_keys(&["patch", "region", "rate", "solidsFraction", "startTime", "endTime", "velocity", "seed"])?;
-                let region = match d.tokens("region") {
-                    Ok([crate::dict::Token::List(c)]) => match c.as_slice() {
-                        [crate::dict::Token::List(a), crate::dict::Token::List(b)] if a.len() == 3 && b.len() == 3 => {
-                            let num = |t: &crate::dict::Token| if let crate::dict::Token::Number(x) = t { Some(*x) } else { None };
-                            let v = |l: &[crate::dict::Token]| -> Option<Vec3> { Some(Vec3::new(num(&l[0])?, num(&l[1])?, num(&l[2])?)) };
-                            match (v(a), v(b)) {
-                                (Some(lo), Some(hi)) if (0..3).all(|k| hi[k] > lo[k]) => Some((lo, hi)),
-                                _ => None,
-                            }
-                        }
-                        _ => None,
-                    }
-                    .map(Some)
-                    .ok_or_else(|| DemError::Input(format!("{}, dictionary 'injection': 'region' must be ((xmin ymin zmin) (xmax ymax zmax)) with max > min", d.source())))?,
-                    Ok(_) => return Err(DemError::Input(format!("{}, dictionary 'injection': 'region' must be ((xmin ymin zmin) (xmax ymax zmax))", d.source()))),
-                    Err(_) => None,
-                };
-                if region.is_some() == d.contains("patch") {
-                    return Err(DemError::Input(format!("{}, dictionary 'injection': give exactly one of 'patch' (inlet patch name) or 'region' (a box)", d.source())));
-                }
-                if region.is_some() && d.contains("solidsFraction") {
-                    return Err(DemError::Input(format!("{}, dictionary 'injection': 'solidsFraction' needs a 'patch' (the flow rate through it); use 'rate' with a region", d.source())));
-                }
-                let velocity = match d.tokens("velocity") {
-                    Ok(_) if d.word("velocity").is_ok() => match d.selection("velocity", &["fluid", "meanFlow"])?.as_str() {
-                        "meanFlow" => InjectionVelocity::MeanFlow,
-                        _ => InjectionVelocity::Fluid,
-                    },
-                    Ok(_) => InjectionVelocity::Fixed(Vec3::from(d.vector("velocity")?)),
-                    Err(_) => InjectionVelocity::Fluid,
-                };
-                Some(InjectionProps {
-                    patch: if region.is_some() { String::new() } else { d.word("patch")? },
-                    region,
-                    rate: match (d.contains("rate"), d.contains("solidsFraction")) {
-                        (true, false) => InjectionRate::Fixed(in_range(d, "rate", d.scalar("rate")?, 0.0, f64::MAX, "[0, inf)")?),
-                        (false, true) => InjectionRate::SolidsFraction(in_range(d, "solidsFraction", d.scalar("solidsFraction")?, 0.0, 0.6, "[0, 0.6]")?),
-                        _ => {
-                            return Err(DemError::Input(format!(
-                                "{}, dictionary 'injection': give exactly one of 'rate' (particles per second) or 'solidsFraction' (volume fraction of the inflow)",
-                                d.source()
-                            )));
-                        }
-                    },
-                    start_time: d.scalar_or("startTime", 0.0)?,
-                    end_time: d.scalar_or("endTime", f64::MAX)?,
-                    velocity,
-                    seed: d.label_or("seed", 1)?.unsigned_abs(),
-                })
-            }
-            None => None,
-        };
-
-        let coupling = match top.sub_dict_opt("coupling") {
-            Some(d) => {
-                // Keys read by the solver (demPimpleFoam) are accepted here too.
-                d.check_keys(&[
-                    "voidFractionModel", "alphaMin", "smoothing", "forces", "dragCorrection", "fluidVelocity", "outletPatches", "ddtVoidfraction",
-                    "laminarSwitch", "library", "voidFractionTimeAveraging", "faceConductance",
-                ])?;
-                let mut forces = FluidForces {
-                    drag: false,
-                    pressure_gradient: false,
-                    lift: false,
-                    di_felice: d.selection_or("dragCorrection", &["none", "diFelice"], "none")? == "diFelice",
-                    interpolate: d.selection_or("fluidVelocity", &["cell", "interpolated"], "cell")? == "interpolated",
-                };
-                let allowed = ["drag", "pressureGradient", "lift"];
-                let names = if d.contains("forces") {
-                    d.words("forces")?
-                } else {
-                    vec!["drag".into(), "pressureGradient".into()]
-                };
-                for w in names {
-                    match w.as_str() {
-                        "drag" => forces.drag = true,
-                        "pressureGradient" => forces.pressure_gradient = true,
-                        "lift" => forces.lift = true,
-                        other => {
-                            return Err(DemError::Input(format!(
-                                "{}, dictionary 'coupling': keyword 'forces' has unknown force '{}'; allowed values: {}",
-                                d.source(),
-                                other,
-                                allowed.join(", ")
-                            )));
-                        }
-                    }
-                }
-                CouplingProps {
-                    void_fraction: match d.selection_or("voidFractionModel", &["divided", "centre"], "divided")?.as_str() {
-                        "centre" => VoidFractionModel::Centre,
-                        _ => VoidFractionModel::Divided,
-                    },
-                    alpha_min: in_range(d, "alphaMin", d.scalar_or("alphaMin", 0.3)?, 0.01, 1.0, "[0.01, 1]")?,
-                    smoothing: d.label_or("smoothing", 0)?.clamp(0, 1000) as usize,
-                    forces,
-                    outlet_patches: if d.contains("outletPatches") { d.words("outletPatches")? } else { vec![] },
-                }
-            }
-            None => CouplingProps {
-                void_fraction: VoidFractionModel::Divided,
-                alpha_min: 0.3,
-                smoothing: 0,
-                forces: FluidForces { drag: true, pressure_gradient: true, lift: false, di_felice: false, interpolate: false },
-                outlet_patches: vec![],
-            },
-        };
-
-        let output = OutputProps::from_dict(top.sub_dict_opt("output"))?;
-        let threads = top.label_or("threads", 0)?;
+        let injection = t.injection.map(|i| injection_props(i, &sub(top, "injection"))).transpose()?;
+        let threads = t.threads.unwrap_or(0);
         if threads < 0 {
-            return Err(DemError::Input(format!("{}: 'threads {}' must be 0 (automatic) or positive", top.source(), threads)));
+            return Err(input(top.place_of("threads"), &format!("'threads {threads}' must be 0 (automatic) or positive")));
         }
-
-        let skin = match top.sub_dict_opt("neighbourList") {
-            Some(n) => {
-                n.check_keys(&["skin"])?;
-                positive(n, "skin", n.scalar_or("skin", 0.5 * particles.diameter)?)?
-            }
-            None => 0.5 * particles.diameter,
-        };
-        let monitor = match top.sub_dict_opt("monitor") {
-            Some(d) => Some(monitor_props(d)?),
-            None => None,
-        };
         let settings = Settings {
-            source: path.to_path_buf(),
+            source: PathBuf::from(top.file()),
             particles,
             walls,
             contact,
             time_step,
             periodic,
             injection,
-            coupling,
-            output,
+            coupling: coupling_props(t.coupling),
+            output: OutputProps::from_raw(t.output, top)?,
             threads: threads as usize,
-            fluid_viscosity: top.scalar_or("fluidViscosity", 1e-3)?,
-            initial_particles: match top.tokens("initialParticles") {
-                Ok([crate::dict::Token::Str(f)]) => Some(PathBuf::from(f)),
-                Ok(_) => Some(PathBuf::from(top.word("initialParticles")?)),
-                Err(_) => None,
-            },
-            skin,
-            monitor,
+            fluid_viscosity: t.fluid_viscosity.unwrap_or(1e-3),
+            initial_particles: t.initial_particles.map(PathBuf::from),
+            skin: t.neighbour_list.and_then(|n| n.skin).map_or(0.5 * p_diameter, raw::Ranged::get),
+            monitor: t.monitor.map(|m| monitor_props(m, &sub(top, "monitor"))).transpose()?,
         };
         settings.check_cohesion_overlap()?;
         Ok(settings)
@@ -833,20 +649,19 @@ impl Settings {
     }
 }
 
+
 /// Read the gravitational acceleration from `constant/g` of an OpenFOAM case.
 pub fn read_gravity(case_dir: &Path) -> Result<Vec3> {
-    let path = case_dir.join("constant").join("g");
-    let d = Dict::read_file(&path)?;
-    Ok(Vec3::from(d.vector("value")?))
+    let d = Dict::read_file(&case_dir.join("constant").join("g"))?;
+    Ok(Vec3::from(d.value::<[f64; 3]>("value")?))
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// Through OpenFOAM's reader (the demDictToJson utility ./Allwmake builds).
     fn parse(text: &str) -> Result<Settings> {
-        let d = Dict::parse(text, "constant/demProperties")?;
-        Settings::from_dict(&d, Path::new("constant/demProperties"))
+        Settings::parse(text, "constant/demProperties")
     }
 
     const GOOD: &str = "particles { diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }
@@ -936,8 +751,66 @@ mod tests {
         assert!(e.contains("constant/demProperties") && e.contains("did you mean 'cloudName'?"), "{e}");
         let e = parse(&format!("{GOOD} output {{ cloud maybe; }}")).unwrap_err().to_string();
         assert!(e.contains("cloud") && e.contains("maybe"), "{e}");
-        let e = parse(&format!("{GOOD} output {{ cloudName a/b; }}")).unwrap_err().to_string();
+        let e = parse(&format!("{GOOD} output {{ cloudName \"a/b\"; }}")).unwrap_err().to_string();
         assert!(e.contains("dictionary 'output'") && e.contains("'cloudName a/b'") && e.contains("'/'"), "{e}");
+    }
+
+    /// The same settings written with OpenFOAM's syntax: `#include`, `$var`,
+    /// `${var}`, `$:a.b`, `#eval`, a regular-expression keyword and a
+    /// sub-dictionary given twice (OpenFOAM merges the two); the variables
+    /// are removed with `#remove`, since unknown keywords are refused.
+    #[test]
+    fn include_macros_eval_and_a_repeated_dictionary_give_the_flat_settings() {
+        let case = std::env::temp_dir().join(format!("rust-dem-syntax-{}", std::process::id()));
+        std::fs::create_dir_all(case.join("constant")).unwrap();
+        std::fs::write(case.join("constant/material"), "rho 916;\nE 1e5;\n").unwrap();
+        let flat = "particles { diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }\n\
+            timeStep { rayleighFraction 0.1; }\n\
+            contact { restitution 0.8; friction 0.1; rollingFriction 0.002; wallFriction 0.05; wallRatio 0.1; }\n";
+        let rich = "#include \"material\"\n\
+            d 4e-4;\n\
+            particles { diameter $d; density ${rho}; youngsModulus #eval{ 2*$E/2 }; poissonsRatio 0.36; }\n\
+            timeStep { rayleighFraction #eval{ 1/10 }; }\n\
+            contact { restitution 0.8; friction 0.1; }\n\
+            contact { \"(rolling|wall)Friction\" 0.05; rollingFriction #eval{ 0.001*2 }; wallRatio $:timeStep.rayleighFraction; }\n\
+            #remove (d rho E)\n";
+        std::fs::write(case.join("constant/demProperties"), rich).unwrap();
+        let from_rich = Settings::read_case(&case).unwrap();
+        std::fs::write(case.join("constant/demProperties"), flat).unwrap();
+        let from_flat = Settings::read_case(&case).unwrap();
+        std::fs::remove_dir_all(&case).unwrap();
+        assert_eq!(format!("{from_rich:?}"), format!("{from_flat:?}"));
+        assert_eq!(from_rich.contact.rolling_friction, 0.002);
+        assert_eq!(from_rich.contact.wall_friction, 0.05);
+        assert_eq!(from_rich.particles.youngs_modulus, 1e5);
+        assert_eq!((from_rich.time_step.rayleigh_fraction, from_rich.contact.wall_ratio), (0.1, 0.1));
+    }
+
+    /// An entry read through `#include` is named with its own file and line.
+    #[test]
+    fn a_mistake_in_an_included_file_names_that_file_and_line() {
+        let case = std::env::temp_dir().join(format!("rust-dem-include-{}", std::process::id()));
+        std::fs::create_dir_all(case.join("constant")).unwrap();
+        std::fs::write(case.join("constant/contact"), "// contact laws\nrestitution 0.8;\nfriction 0.1;\nnormalModel hertzz;\n").unwrap();
+        std::fs::write(case.join("constant/demProperties"), GOOD.replace("contact { restitution 0.8; friction 0.1; }", "contact\n{\n    #include \"contact\"\n}\n")).unwrap();
+        let m = Settings::read_case(&case).unwrap_err().to_string();
+        std::fs::remove_dir_all(&case).unwrap();
+        assert!(m.contains("constant/contact line 4, dictionary 'contact'") && m.contains("'hertzz'") && m.contains("hertz, linear"), "{m}");
+    }
+
+    /// The JSON tree alone (no converter): what the solver hands over.
+    #[test]
+    fn settings_from_the_json_tree() {
+        let entry = |k: &str, l: usize, v: &str| format!(r#"{{"keyword": "{k}", "file": "P", "line": {l}, "value": {v}}}"#);
+        let dict = |k: &str, l: usize, e: &[String]| format!(r#"{{"keyword": "{k}", "file": "P", "line": {l}, "dict": [{}]}}"#, e.join(","));
+        let particles = dict("particles", 1, &[entry("diameter", 2, "[4e-4]"), entry("density", 3, "[916]"), entry("youngsModulus", 4, "[1e5]"), entry("poissonsRatio", 5, "[0.36]")]);
+        let contact = |rest: &str| dict("contact", 6, &[entry("restitution", 7, rest), entry("friction", 8, "[0.1]")]);
+        let json = |rest: &str| format!(r#"{{"keyword": "", "file": "P", "line": 1, "dict": [{particles}, {}]}}"#, contact(rest));
+        let s = Settings::from_json(&json("[0.8]")).unwrap();
+        assert_eq!((s.contact.restitution, s.particles.diameter, s.source.to_str()), (0.8, 4e-4, Some("P")));
+        let m = Settings::from_json(&json("[1.5]")).unwrap_err().to_string();
+        assert_eq!(m, "P line 7, dictionary 'contact': 'restitution 1.5' is outside the allowed range (0, 1]");
+        assert!(Settings::from_json("{").unwrap_err().to_string().contains("JSON"));
     }
 
     #[test]

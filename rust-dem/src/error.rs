@@ -35,11 +35,5 @@ impl fmt::Display for DemError {
 
 impl std::error::Error for DemError {}
 
-impl From<crate::dict::DictError> for DemError {
-    fn from(e: crate::dict::DictError) -> Self {
-        DemError::Input(e.message)
-    }
-}
-
 /// Result alias used across the crate.
 pub type Result<T> = std::result::Result<T, DemError>;

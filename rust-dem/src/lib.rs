@@ -17,7 +17,6 @@ pub mod cloud;
 pub mod config;
 pub mod contact;
 pub mod coupling;
-pub mod dict;
 pub mod error;
 pub mod ffi;
 pub mod fluid;

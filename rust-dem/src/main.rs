@@ -1,6 +1,7 @@
 //! `rust-dem`: the command line of the DEM library.
 //!
-//!     rust-dem check CASE     validate CASE/constant/demProperties (and constant/g)
+//!     rust-dem check CASE     validate CASE/constant/demProperties (and constant/g;
+//!                             with constant/polyMesh, the patches it names)
 //!     rust-dem run CASE [--end T] [--step DT] [--write W] [--threads N]
 //!                             DEM-only run on the case's mesh (constant/polyMesh),
 //!                             in a quiescent fluid (constant/transportProperties)
@@ -17,8 +18,11 @@
 //! as the outer step, writeInterval) unless given on the command line, writes
 //! `<time>/dem/{state.json,particles.vtk}` and `postProcessing/dem/<start>/dem.dat`,
 //! and restarts from `<startTime>/dem/state.json` when it exists.
+//!
+//! Every case file is read with OpenFOAM's own reader, through the
+//! `demDictToJson` utility that `./Allwmake` builds (see `config::tree`).
 
-use rust_dem::dict::Dict;
+use rust_dem::config::{Dict, Settings};
 use rust_dem::error::{DemError, Result};
 use rust_dem::io::{self, TimeSeries};
 use rust_dem::{World, polymesh};
@@ -79,7 +83,7 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
     let forces = world.settings.coupling.forces;
     let transport = case.join("constant").join("transportProperties");
     let (rho, nu) = match Dict::read_file(&transport) {
-        Ok(d) => (d.scalar("rho")?, d.scalar("nu")?),
+        Ok(d) => (d.value::<f64>("rho")?, d.value::<f64>("nu")?),
         Err(e) if forces.drag || forces.pressure_gradient || forces.lift => {
             return Err(DemError::Input(format!(
                 "{e}\n(fluid forces are on in 'coupling/forces': the DEM-only run needs rho and nu there, or set 'forces ();')"
@@ -97,7 +101,7 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
             None
         }
     };
-    let get = |k: &str| control.as_ref().and_then(|d| d.scalar(k).ok());
+    let get = |k: &str| control.as_ref().and_then(|d| d.value_opt::<f64>(k).ok().flatten());
     let start = get("startTime").unwrap_or(0.0);
     let end = opts.end.or_else(|| get("endTime")).ok_or_else(|| DemError::Input("no end time: give --end T or set endTime in system/controlDict".into()))?;
     let step = opts.step.or_else(|| get("deltaT")).unwrap_or(50.0 * world.dem_dt);
@@ -283,6 +287,34 @@ fn impact(case: &Path, speed: f64, pair: bool) -> Result<()> {
     Ok(())
 }
 
+/// The world of `case` as the solver would make it: the settings, gravity
+/// and, when the case has a mesh, the patches the settings name (wall,
+/// injection, outlet and laminar-switch patches).
+fn check(case: &Path) -> Result<World> {
+    let dict = Dict::read_file(&case.join("constant").join("demProperties"))?;
+    let settings = Settings::from_tree(&dict)?;
+    let gravity = rust_dem::config::read_gravity(case)?;
+    let mut world = World::new(settings, gravity, case)?;
+    if !case.join("constant").join("polyMesh").join("owner").is_file() {
+        return Ok(world);
+    }
+    let mesh = polymesh::read_case_mesh(case)?;
+    let names: Vec<String> = mesh.patches.iter().map(|p| p.name.clone()).collect();
+    // The solver reads laminarSwitch itself and refuses a patch not in the mesh.
+    if let Some(switch) = dict.sub_dict("coupling").and_then(|c| c.sub_dict("laminarSwitch")) {
+        let patch: String = switch.value("patch")?;
+        if !names.contains(&patch) {
+            return Err(DemError::Input(format!(
+                "{}: laminarSwitch: patch '{patch}' is not in the mesh; the mesh has patches {}",
+                switch.place_of("patch"),
+                names.join(", ")
+            )));
+        }
+    }
+    world.set_mesh(mesh)?;
+    Ok(world)
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
@@ -290,7 +322,7 @@ fn main() -> ExitCode {
             println!("rust-dem {} (C ABI {})", env!("CARGO_PKG_VERSION"), rust_dem::ffi::RDEM_ABI_VERSION);
             ExitCode::SUCCESS
         }
-        Some("check") if args.len() == 2 => match World::from_case(Path::new(&args[1])) {
+        Some("check") if args.len() == 2 => match check(Path::new(&args[1])) {
             Ok(w) => {
                 let p = &w.settings.particles;
                 println!(
