@@ -30,6 +30,7 @@ Description
 #include "uncollatedFileOperation.H"
 
 #include <iostream>
+#include <regex>
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -79,10 +80,25 @@ int main(int argc, char* argv[])
     }
     catch (const IOerror& e)
     {
+        // FILE line N, dictionary 'a/b': message (as rust-dem words it)
         std::cerr << e.ioFileName();
-        if (e.ioStartLineNumber() > 0)
+        const label line = e.ioStartLineNumber();
+        if (line > 0)
         {
-            std::cerr << " line " << e.ioStartLineNumber();
+            std::cerr << " line " << line;
+            std::smatch key;
+            const std::string msg = e.message();
+            std::regex_search(msg, key, std::regex("keyword '([^']+)'"));
+            const std::string scope = dictToJson::scopeAt
+            (
+                fileName(e.ioFileName()),
+                line,
+                key.size() > 1 ? key[1].str() : ""
+            );
+            if (!scope.empty())
+            {
+                std::cerr << ", dictionary '" << scope << "'";
+            }
         }
         std::cerr << ": " << e.message() << '\n';
         return 1;

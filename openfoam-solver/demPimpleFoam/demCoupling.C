@@ -4,6 +4,8 @@
 \*---------------------------------------------------------------------------*/
 
 #include "demCoupling.H"
+#include "dictToJson.H"
+#include "uniformDimensionedFields.H"
 #include "fvc.H"
 #include "zeroGradientFvPatchFields.H"
 #include "OSspecific.H"
@@ -111,7 +113,7 @@ void Foam::demCoupling::loadLibrary()
 
     LOAD(abi_version, rdem_abi_version);
     LOAD(last_error, rdem_last_error);
-    LOAD(world_create, rdem_world_create);
+    LOAD(world_create_from_settings, rdem_world_create_from_settings);
     LOAD(world_destroy, rdem_world_destroy);
     LOAD(world_set_mesh, rdem_world_set_mesh);
     LOAD(world_needs_curl, rdem_world_needs_curl);
@@ -317,14 +319,50 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
         dimensionedVector("zero", dimForce/dimVolume, Zero),
         zeroGradientFvPatchVectorField::typeName
     ),
-    ddtVoidfraction_(couplingDict_.getOrDefault<Switch>("ddtVoidfraction", true)),
-    alphaTime_(couplingDict_.getOrDefault<scalar>("voidFractionTimeAveraging", 0)),
+    ddtVoidfraction_(true),
+    alphaTime_(0),
     ReCrit_(-1),
     bulkPatch_(),
     bulkDiameter_(0),
     Re_(0),
     demTime_(0)
 {
+    loadLibrary();
+
+    // The DEM checks the whole of demProperties first (the coupling
+    // dictionary's keywords too), with the messages of 'rust-dem check'
+    {
+        const std::string settings =
+            dictToJson(properties_.objectPath())(properties_);
+        const uniformDimensionedVectorField g
+        (
+            IOobject
+            (
+                "g",
+                mesh.time().constant(),
+                mesh,
+                IOobject::MUST_READ,
+                IOobject::NO_WRITE,
+                false
+            )
+        );
+        check
+        (
+            lib_.world_create_from_settings
+            (
+                mesh.time().path().c_str(),
+                settings.c_str(),
+                reinterpret_cast<const double*>(g.value().cdata()),
+                &world_
+            ),
+            "rdem_world_create_from_settings"
+        );
+    }
+
+    ddtVoidfraction_ =
+        couplingDict_.getOrDefault<Switch>("ddtVoidfraction", true);
+    alphaTime_ =
+        couplingDict_.getOrDefault<scalar>("voidFractionTimeAveraging", 0);
     if (alphaTime_ < 0)
     {
         FatalIOErrorInFunction(couplingDict_)
@@ -340,11 +378,16 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
         bulkDiameter_ = ls.get<scalar>("diameter");
         if (mesh_.boundaryMesh().findPatchID(bulkPatch_) < 0)
         {
+            // The wording of 'rust-dem check'
+            std::string names;
+            for (const word& name : mesh_.boundaryMesh().names())
+            {
+                names += (names.empty() ? "" : ", ") + name;
+            }
             FatalIOErrorInFunction(ls)
                 << "laminarSwitch: patch '" << bulkPatch_
-                << "' is not in the mesh; the mesh has patches "
-                << mesh_.boundaryMesh().names() << nl
-                << exit(FatalIOError);
+                << "' is not in the mesh; the mesh has patches " << names
+                << nl << exit(FatalIOError);
         }
         if (bulkDiameter_ <= 0)
         {
@@ -354,10 +397,6 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
         }
     }
 
-    loadLibrary();
-
-    const fileName caseDir = mesh.time().path();
-    check(lib_.world_create(caseDir.c_str(), &world_), "rdem_world_create");
     sendMesh();
 
     const fileName restartDir = demDir(mesh.time().timeName());

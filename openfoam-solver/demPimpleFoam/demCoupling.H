@@ -14,8 +14,10 @@ Description
     the void fraction, the implicit momentum coefficient Ksl, the particle
     velocity average Us and the explicit force (CFDEMcoupling's field names).
 
-    Settings: the 'coupling' dictionary of constant/demProperties; the other
-    dictionaries there are read by the DEM itself.
+    Settings: constant/demProperties, read here with OpenFOAM's reader
+    (#include, $var, #eval ...) and handed to the DEM whole, expanded, as
+    JSON (dictToJson.H), where it is checked; the solver itself reads the
+    'coupling' dictionary below.
 
     \verbatim
     coupling
@@ -60,7 +62,8 @@ class demCoupling
             void* handle = nullptr;
             decltype(&rdem_abi_version) abi_version = nullptr;
             decltype(&rdem_last_error) last_error = nullptr;
-            decltype(&rdem_world_create) world_create = nullptr;
+            decltype(&rdem_world_create_from_settings)
+                world_create_from_settings = nullptr;
             decltype(&rdem_world_destroy) world_destroy = nullptr;
             decltype(&rdem_world_set_mesh) world_set_mesh = nullptr;
             decltype(&rdem_world_needs_curl) world_needs_curl = nullptr;

@@ -347,6 +347,100 @@ std::string Foam::dictToJson::operator()(const dictionary& dict) const
 }
 
 
+std::string Foam::dictToJson::scopeAt
+(
+    const fileName& file,
+    const label line,
+    const std::string& keyword
+)
+{
+    std::ifstream is(file);
+    std::vector<std::string> open, atLineStart;
+    std::string word, last;
+    label l = 1;
+    bool lineComment = false, blockComment = false, inString = false;
+    for (char c, prev = 0; l <= line && is.get(c); prev = c)
+    {
+        if (l == line && atLineStart.empty())
+        {
+            atLineStart = open;
+            atLineStart.push_back("");
+        }
+        if (l == line && !keyword.empty() && word == keyword)
+        {
+            atLineStart = open;
+            atLineStart.push_back("");
+            break;
+        }
+        if (c == '\n')
+        {
+            ++l;
+            lineComment = false;
+        }
+        if (lineComment)
+        {
+            continue;
+        }
+        if (blockComment)
+        {
+            blockComment = !(prev == '*' && c == '/');
+            continue;
+        }
+        if (inString)
+        {
+            inString = !(c == '"' && prev != '\\');
+            continue;
+        }
+        if (c == '/' && is.peek() == '/')
+        {
+            lineComment = true;
+        }
+        else if (c == '/' && is.peek() == '*')
+        {
+            blockComment = true;
+            is.get(c);
+        }
+        else if (c == '"')
+        {
+            inString = true;
+        }
+        else if (std::isalnum(static_cast<unsigned char>(c)) || c == '_')
+        {
+            word += c;
+            continue;
+        }
+        else if (c == '{')
+        {
+            open.push_back(word.empty() ? last : word);
+        }
+        else if (c == '}' && !open.empty())
+        {
+            open.pop_back();
+        }
+        if (!word.empty())
+        {
+            last = word;
+        }
+        word.clear();
+        if (c == ';')
+        {
+            last.clear();
+        }
+    }
+
+    // atLineStart: the scope found, and an empty end marker
+    std::string scope;
+    for (const std::string& name : atLineStart)
+    {
+        if (!name.empty())
+        {
+            scope += (scope.empty() ? "" : "/") + name;
+        }
+    }
+    return scope;
+}
+
+
 std::string Foam::dictToJson::quote(const std::string& s)
 {
     std::string out = "\"";

@@ -114,6 +114,18 @@ public:
 
         //- JSON string literal of s, with quotes
         static std::string quote(const std::string& s);
+
+        //- The sub-dictionary open at keyword on a line of a file (at
+        //  the start of the line when the keyword is empty or not there),
+        //  as "a/b" ("" at the top level), from its braces: names the
+        //  dictionary of an error that OpenFOAM's reader gives with the
+        //  file and line alone
+        static std::string scopeAt
+        (
+            const fileName& file,
+            label line,
+            const std::string& keyword
+        );
 };
 
 

@@ -206,6 +206,22 @@ const char *rdem_last_error(void);
 // `case_dir` must be a NUL-terminated string and `out` a valid pointer.
 enum RdemStatus rdem_world_create(const char *case_dir, struct RdemWorld **out);
 
+// Create a world for the OpenFOAM case in `case_dir` from settings the
+// caller has read: `settings_json` is `constant/demProperties` as
+// OpenFOAM's reader expanded it, in the JSON of the converter
+// `openfoam-solver/dictToJson` (each entry with its file and line, for the
+// messages), and `gravity` the 3 components of `constant/g` [m/s^2]. On
+// success `*out` holds the handle, to be released with
+// [`rdem_world_destroy`].
+//
+// # Safety
+// `case_dir` and `settings_json` must be NUL-terminated strings, `gravity`
+// must point to 3 doubles and `out` must be a valid pointer.
+enum RdemStatus rdem_world_create_from_settings(const char *case_dir,
+                                                const char *settings_json,
+                                                const double *gravity,
+                                                struct RdemWorld **out);
+
 // Release a world (null is ignored); the plug monitor, if any, writes its
 // summary first.
 //

@@ -342,6 +342,45 @@ pub unsafe extern "C" fn rdem_world_create(case_dir: *const c_char, out: *mut *m
     })
 }
 
+/// Create a world for the OpenFOAM case in `case_dir` from settings the
+/// caller has read: `settings_json` is `constant/demProperties` as
+/// OpenFOAM's reader expanded it, in the JSON of the converter
+/// `openfoam-solver/dictToJson` (each entry with its file and line, for the
+/// messages), and `gravity` the 3 components of `constant/g` [m/s^2]. On
+/// success `*out` holds the handle, to be released with
+/// [`rdem_world_destroy`].
+///
+/// # Safety
+/// `case_dir` and `settings_json` must be NUL-terminated strings, `gravity`
+/// must point to 3 doubles and `out` must be a valid pointer.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_create_from_settings(
+    case_dir: *const c_char,
+    settings_json: *const c_char,
+    gravity: *const f64,
+    out: *mut *mut RdemWorld,
+) -> RdemStatus {
+    guard(|| {
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        // SAFETY: checked non-null; the caller passes a valid pointer.
+        unsafe { *out = std::ptr::null_mut() };
+        // SAFETY: the caller passes NUL-terminated strings or null.
+        let dir = unsafe { str_arg(case_dir, "case_dir") }?;
+        // SAFETY: as above.
+        let json = unsafe { str_arg(settings_json, "settings_json") }?;
+        // SAFETY: null or 3 readable doubles by the caller's contract.
+        let g = unsafe { slice_arg(gravity, 3, "gravity") }?;
+        let settings = crate::config::Settings::from_json(json)?;
+        let world = World::new(settings, Vec3::new(g[0], g[1], g[2]), Path::new(dir))?;
+        let handle = Box::new(RdemWorld { world, series: None, monitor: None, deposited: 0, deposit_time: f64::NEG_INFINITY, start_time: 0.0 });
+        // SAFETY: checked non-null above.
+        unsafe { *out = Box::into_raw(handle) };
+        Ok(())
+    })
+}
+
 /// Release a world (null is ignored); the plug monitor, if any, writes its
 /// summary first.
 ///

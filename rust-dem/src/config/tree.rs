@@ -329,13 +329,28 @@ fn matches(pattern: &str, key: &str) -> bool {
     regex_lite::Regex::new(&format!("^(?:{pattern})$")).is_ok_and(|r| r.is_match(key))
 }
 
+/// The file this library was loaded from (the executable when linked
+/// statically): the mapping of /proc/self/maps that holds this function.
+fn library_file() -> Option<PathBuf> {
+    let here = library_file as *const () as usize;
+    let maps = std::fs::read_to_string("/proc/self/maps").ok()?;
+    maps.lines().find_map(|line| {
+        let mut fields = line.split_whitespace();
+        let (lo, hi) = fields.next()?.split_once('-')?;
+        let (lo, hi) = (usize::from_str_radix(lo, 16).ok()?, usize::from_str_radix(hi, 16).ok()?);
+        let path = fields.nth(4)?;
+        (lo <= here && here < hi && path.starts_with('/')).then(|| PathBuf::from(path))
+    })
+}
+
 /// The `demDictToJson` utility: on `PATH`, or in `platforms/<options>/bin`
-/// next to the running executable or above it (the rust-dem command in
-/// `platforms/<options>/bin` or `target/release`, a test in `target/release/deps`).
+/// next to or above the running executable or this library (the rust-dem
+/// command in `platforms/<options>/bin` or `target/release`, a test in
+/// `target/release/deps`, the library in `platforms/<options>/lib`).
 fn converter() -> Result<PathBuf> {
     let on_path = std::env::var_os("PATH").into_iter().flat_map(|p| std::env::split_paths(&p).collect::<Vec<_>>()).map(|d| d.join(CONVERTER));
-    let exe = std::env::current_exe().ok();
-    let near_exe = exe.iter().flat_map(|e| e.ancestors().skip(1)).flat_map(|dir| {
+    let files = [std::env::current_exe().ok(), library_file()];
+    let near_exe = files.iter().flatten().flat_map(|e| e.ancestors().skip(1)).flat_map(|dir| {
         let platforms = std::fs::read_dir(dir.join("platforms")).into_iter().flatten().flatten().map(|p| p.path().join("bin").join(CONVERTER));
         std::iter::once(dir.join(CONVERTER)).chain(platforms).collect::<Vec<_>>()
     });
