@@ -440,6 +440,43 @@ int main(int argc, char **argv) {
     expect_status(rdem_world_evolve(w3, &fluid, DT), RdemStateError, "rdem_world_evolve before set_mesh");
     rdem_world_destroy(w3);
 
+    /* 6c'. Settings handed over as the JSON tree of OpenFOAM's reader (as the
+       solver does): a world from a good tree; a value out of range named with
+       the file and line the tree gives; null pointers refused. */
+    {
+        const char *json_fmt =
+            "{\"keyword\": \"\", \"file\": \"C/demProperties\", \"line\": 1, \"dict\": ["
+            "{\"keyword\": \"particles\", \"file\": \"C/demProperties\", \"line\": 2, \"dict\": ["
+            "{\"keyword\": \"diameter\", \"file\": \"C/demProperties\", \"line\": 3, \"value\": [0.002]},"
+            "{\"keyword\": \"density\", \"file\": \"C/demProperties\", \"line\": 4, \"value\": [2500]},"
+            "{\"keyword\": \"youngsModulus\", \"file\": \"C/demProperties\", \"line\": 5, \"value\": [1e7]},"
+            "{\"keyword\": \"poissonsRatio\", \"file\": \"C/demProperties\", \"line\": 6, \"value\": [0.3]}]},"
+            "{\"keyword\": \"contact\", \"file\": \"C/demProperties\", \"line\": 8, \"dict\": ["
+            "{\"keyword\": \"restitution\", \"file\": \"C/demProperties\", \"line\": 9, \"value\": [%s]},"
+            "{\"keyword\": \"friction\", \"file\": \"C/demProperties\", \"line\": 10, \"value\": [0.3]}]}]}";
+        char json[2048];
+        const double g[3] = {0, 0, -9.81};
+        RdemWorld *wj = NULL;
+        snprintf(json, sizeof json, json_fmt, "0.9");
+        expect_ok(rdem_world_create_from_settings(cas, json, g, &wj), "rdem_world_create_from_settings");
+        RdemStats sj;
+        expect_ok(rdem_world_stats(wj, &sj), "rdem_world_stats (world from settings)");
+        check(wj != NULL && sj.n_particles == 0 && sj.dem_dt > 0,
+              "a world from the JSON settings has a DEM step (%g s) and no particles", sj.dem_dt);
+        rdem_world_destroy(wj);
+
+        snprintf(json, sizeof json, json_fmt, "1.5");
+        wj = (RdemWorld *)&mesh;
+        expect_status(rdem_world_create_from_settings(cas, json, g, &wj), RdemInvalidInput,
+                      "JSON settings with restitution 1.5");
+        check(wj == NULL && strstr(rdem_last_error(), "C/demProperties line 9") &&
+                  strstr(rdem_last_error(), "restitution 1.5") && strstr(rdem_last_error(), "(0, 1]"),
+              "restitution 1.5 is named with its file, line and range (\"%s\")", rdem_last_error());
+        expect_status(rdem_world_create_from_settings(cas, NULL, g, &wj), RdemNullPointer, "null settings_json");
+        expect_status(rdem_world_create_from_settings(cas, json, NULL, &wj), RdemNullPointer, "null gravity");
+        expect_status(rdem_world_create_from_settings(cas, "{", g, &wj), RdemInvalidInput, "settings that are not JSON");
+    }
+
     /* 6d. A negative CFD step is refused and leaves the world as it was. */
     RdemStats before, after;
     expect_ok(rdem_world_stats(w, &before), "rdem_world_stats");
