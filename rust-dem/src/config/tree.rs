@@ -202,7 +202,14 @@ impl Dict {
             return Err(DemError::Input(format!("cannot read dictionary file {}: no such file", path.display())));
         }
         let exe = converter()?;
-        let out = Command::new(&exe)
+        let mut cmd = Command::new(&exe);
+        if std::env::var_os("WM_PROJECT_DIR").is_none() {
+            // OpenFOAM needs its etc/controlDict before main(): where Debian's
+            // package installs it, as etc/bashrc sets (for a caller that has
+            // not sourced it).
+            cmd.env("WM_PROJECT_DIR", "/usr/share/openfoam");
+        }
+        let out = cmd
             .arg(path)
             .output()
             .map_err(|e| DemError::Io(format!("cannot run {}: {e}", exe.display())))?;
