@@ -757,8 +757,9 @@ mod tests {
 
     /// The same settings written with OpenFOAM's syntax: `#include`, `$var`,
     /// `${var}`, `$:a.b`, `#eval`, a regular-expression keyword and a
-    /// sub-dictionary given twice (OpenFOAM merges the two); the variables
-    /// are removed with `#remove`, since unknown keywords are refused.
+    /// sub-dictionary given twice (OpenFOAM merges the two), `#inputMode
+    /// protect` (a later timeStep is ignored); the variables are removed
+    /// with `#remove`, since unknown keywords are refused.
     #[test]
     fn include_macros_eval_and_a_repeated_dictionary_give_the_flat_settings() {
         let case = std::env::temp_dir().join(format!("rust-dem-syntax-{}", std::process::id()));
@@ -773,6 +774,8 @@ mod tests {
             timeStep { rayleighFraction #eval{ 1/10 }; }\n\
             contact { restitution 0.8; friction 0.1; }\n\
             contact { \"(rolling|wall)Friction\" 0.05; rollingFriction #eval{ 0.001*2 }; wallRatio $:timeStep.rayleighFraction; }\n\
+            #inputMode protect\n\
+            timeStep { rayleighFraction 0.5; }\n\
             #remove (d rho E)\n";
         std::fs::write(case.join("constant/demProperties"), rich).unwrap();
         let from_rich = Settings::read_case(&case).unwrap();
