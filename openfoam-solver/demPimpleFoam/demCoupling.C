@@ -333,7 +333,7 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
     // dictionary's keywords too), with the messages of 'rust-dem check'
     {
         const std::string settings =
-            dictToJson(properties_.objectPath())(properties_);
+            dictToJson(properties_.filePath())(properties_);
         const uniformDimensionedVectorField g
         (
             IOobject

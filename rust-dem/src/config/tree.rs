@@ -264,11 +264,6 @@ impl Dict {
         entries.iter().find(|e| !e.pattern && e.keyword == key).or_else(|| entries.iter().rev().find(|e| e.pattern && matches(&e.keyword, key)))
     }
 
-    /// Whether the dictionary has an entry `key`.
-    pub fn contains(&self, key: &str) -> bool {
-        self.get(key).is_some()
-    }
-
     /// The sub-dictionary `key`, if there is one.
     pub fn sub_dict(&self, key: &str) -> Option<Dict> {
         let e = self.get(key).filter(|e| e.dict.is_some())?;
