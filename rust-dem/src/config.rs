@@ -756,7 +756,7 @@ mod tests {
     }
 
     /// The same settings written with OpenFOAM's syntax: `#include`, `$var`,
-    /// `${var}`, `$:a.b`, `#eval`, a regular-expression keyword and a
+    /// `${var}`, `$:a.b`, `$..a.b`, `#eval`, a regular-expression keyword and a
     /// sub-dictionary given twice (OpenFOAM merges the two), `#inputMode
     /// protect` (a later timeStep is ignored); the variables are removed
     /// with `#remove`, since unknown keywords are refused.
@@ -767,13 +767,13 @@ mod tests {
         std::fs::write(case.join("constant/material"), "rho 916;\nE 1e5;\n").unwrap();
         let flat = "particles { diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }\n\
             timeStep { rayleighFraction 0.1; }\n\
-            contact { restitution 0.8; friction 0.1; rollingFriction 0.002; wallFriction 0.05; wallRatio 0.1; }\n";
+            contact { restitution 0.8; friction 0.1; rollingFriction 0.002; wallFriction 0.05; wallRatio 0.1; tangentialRestitution 0.1; }\n";
         let rich = "#include \"material\"\n\
             d 4e-4;\n\
             particles { diameter $d; density ${rho}; youngsModulus #eval{ 2*$E/2 }; poissonsRatio 0.36; }\n\
             timeStep { rayleighFraction #eval{ 1/10 }; }\n\
             contact { restitution 0.8; friction 0.1; }\n\
-            contact { \"(rolling|wall)Friction\" 0.05; rollingFriction #eval{ 0.001*2 }; wallRatio $:timeStep.rayleighFraction; }\n\
+            contact { \"(rolling|wall)Friction\" 0.05; rollingFriction #eval{ 0.001*2 }; wallRatio $:timeStep.rayleighFraction; tangentialRestitution $..timeStep.rayleighFraction; }\n\
             #inputMode protect\n\
             timeStep { rayleighFraction 0.5; }\n\
             #remove (d rho E)\n";
@@ -786,7 +786,7 @@ mod tests {
         assert_eq!(from_rich.contact.rolling_friction, 0.002);
         assert_eq!(from_rich.contact.wall_friction, 0.05);
         assert_eq!(from_rich.particles.youngs_modulus, 1e5);
-        assert_eq!((from_rich.time_step.rayleigh_fraction, from_rich.contact.wall_ratio), (0.1, 0.1));
+        assert_eq!((from_rich.time_step.rayleigh_fraction, from_rich.contact.wall_ratio, from_rich.contact.tangential_restitution), (0.1, 0.1, 0.1));
     }
 
     /// An entry read through `#include` is named with its own file and line.
