@@ -139,6 +139,18 @@ CHECK=0 expect_failure "DEM library that fails to load is named with what to do"
     "Cannot load the DEM library" "/nonexistent/librust_dem.so" "Allwmake"
 RUN_ENV=
 
+# rust-dem without the converter (a copy away from the build, PATH without
+# it): the message names the utility and how to build it
+mkdir "$SCRATCH/alone"
+cp "$(command -v rust-dem)" "$SCRATCH/alone/rust-dem"
+if env PATH=/usr/bin:/bin "$SCRATCH/alone/rust-dem" check "$base" > "$SCRATCH/alone/log" 2>&1; then
+    not_ok "a missing demDictToJson is named with what to build" "rust-dem check succeeded without it"
+elif [ -n "$(lacks "$SCRATCH/alone/log" "cannot find demDictToJson" "./Allwmake" "platforms/<options>/bin")" ]; then
+    not_ok "a missing demDictToJson is named with what to build" "$(cat "$SCRATCH/alone/log")"
+else
+    ok "a missing demDictToJson is named with what to build"
+fi
+
 # OpenFOAM's syntax, accepted by both: #include, $var, \${var}, #eval, a
 # repeated sub-dictionary (merged) and #remove of the variables
 expect_success "#include, \$var, #eval and a repeated dictionary are accepted by both" \

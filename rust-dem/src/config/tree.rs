@@ -770,6 +770,17 @@ mod tests {
     }
 
     #[test]
+    fn integers_and_single_values() {
+        let d = tree(&[value("n", 2, "[1e3]"), value("f", 3, "[2.5]"), value("g", 4, r#"[{"dimensions": [0, 1, -2, 0, 0, 0, 0]}, [0, 0, -9.81]]"#)].join(","));
+        assert_eq!(d.value::<usize>("n").unwrap(), 1000);
+        let m = d.value::<i64>("f").unwrap_err().to_string();
+        assert_eq!(m, "F line 3: keyword 'f' has value '2.5' but expected an integer, e.g. f 10;");
+        assert_eq!(d.value::<[f64; 3]>("g").unwrap(), [0.0, 0.0, -9.81]);
+        assert_eq!(d.value_opt::<f64>("absent").unwrap(), None);
+        assert_eq!(d.value::<f64>("absent").unwrap_err().to_string(), "F: keyword 'absent' is missing");
+    }
+
+    #[test]
     fn pattern_keywords_supply_the_fields_they_match() {
         let d = tree(r#"{"keyword": "(youngsModulus|x)", "file": "F", "line": 2, "pattern": true, "value": [3]}"#);
         assert_eq!(d.deserialize::<Small>().unwrap().youngs_modulus, 3.0);
