@@ -816,6 +816,27 @@ mod tests {
         assert!(Settings::from_json("{").unwrap_err().to_string().contains("JSON"));
     }
 
+    /// A sub-model dictionary: its variant named by `model`, its coefficients
+    /// with defaults, its unknown keywords and models refused.
+    #[test]
+    fn lubrication_is_picked_by_its_model_keyword() {
+        let with = |l: &str| parse(&GOOD.replace("friction 0.1; }", &format!("friction 0.1; lubrication {{ {l} }} }}")));
+        let s = with("model joseph; criticalStokes 10;").unwrap();
+        assert_eq!(
+            s.contact.lubrication,
+            Lubrication::Joseph { dry_restitution: 0.8, coefficient: 1.8, roughness_ratio: 1e-3, critical_stokes: 10.0, low_restitution: 0.05 }
+        );
+        assert_eq!(with("model none;").unwrap().contact.lubrication, Lubrication::None);
+        let m = with("model josef;").unwrap_err().to_string();
+        assert!(m.contains("dictionary 'contact/lubrication': keyword 'model' has unknown value 'josef' (did you mean 'joseph'?); allowed values: none, joseph"), "{m}");
+        let m = with("model joseph; criticalStoke 10;").unwrap_err().to_string();
+        assert!(m.contains("unknown keyword 'criticalStoke' in dictionary 'contact/lubrication' (did you mean 'criticalStokes'?)"), "{m}");
+        let m = with("model none; criticalStokes 10;").unwrap_err().to_string();
+        assert!(m.contains("unknown keyword 'criticalStokes'") && m.contains("allowed keywords: model"), "{m}");
+        let m = with("criticalStokes 10;").unwrap_err().to_string();
+        assert!(m.contains("keyword 'model' is missing (one of: none, joseph)"), "{m}");
+    }
+
     #[test]
     fn unknown_force_lists_the_valid_ones() {
         let e = parse(&format!("{GOOD} coupling {{ forces (drag lifft); }}")).unwrap_err().to_string();

@@ -410,6 +410,24 @@ impl De {
         }
     }
 
+    /// Whether this is a sub-dictionary (not a value or a list item).
+    fn is_dict(&self) -> bool {
+        self.entry.dict.is_some() && self.tokens.is_empty()
+    }
+
+    /// The entry that names an enum's variant: this one (`normalModel
+    /// hertz;`) or, for a sub-model dictionary, its `model` entry.
+    fn tag(&self, allowed: &str) -> std::result::Result<De, Error> {
+        if !self.is_dict() {
+            return Ok(De { entry: self.entry.clone(), tokens: self.tokens.clone(), scope: self.scope.clone(), top: false });
+        }
+        let scope = self.own_scope();
+        match self.entry.dict.iter().flatten().find(|e| e.keyword == MODEL_KEY) {
+            Some(model) => Ok(De { entry: model.clone(), tokens: model.value.clone().unwrap_or_default(), scope, top: false }),
+            None => Err(Error::Placed(format!("{}: keyword '{MODEL_KEY}' is missing (one of: {allowed})", place(&self.entry.file, 0, &scope)))),
+        }
+    }
+
     fn item(&self, token: &Token) -> De {
         De { entry: self.entry.clone(), tokens: vec![token.clone()], scope: self.scope.clone(), top: false }
     }
@@ -487,7 +505,7 @@ impl<'de> de::Deserializer<'de> for De {
     type Error = Error;
 
     fn deserialize_any<V: Visitor<'de>>(self, visitor: V) -> std::result::Result<V::Value, Error> {
-        if self.entry.dict.is_some() && self.tokens.is_empty() {
+        if self.is_dict() {
             return self.deserialize_map(visitor);
         }
         match self.tokens.as_slice() {
@@ -567,37 +585,20 @@ impl<'de> de::Deserializer<'de> for De {
     }
 
     fn deserialize_enum<V: Visitor<'de>>(self, _name: &'static str, variants: &'static [&'static str], visitor: V) -> std::result::Result<V::Value, Error> {
-        let (name, tag_place) = if self.entry.dict.is_some() && self.tokens.is_empty() {
-            let dict = Dict { entry: self.entry.clone(), scope: self.own_scope() };
-            let Some(model) = dict.get(MODEL_KEY) else {
-                return Err(Error::Placed(format!(
-                    "{}: keyword '{MODEL_KEY}' is missing (one of: {})",
-                    place(&self.entry.file, 0, &dict.scope),
-                    variants.join(", ")
-                )));
-            };
-            let De { entry, scope, .. } = &self;
-            let model = De { entry: Entry { keyword: MODEL_KEY.into(), ..model.clone() }, tokens: model.value.clone().unwrap_or_default(), scope: join_scope(scope, &entry.keyword), top: false };
-            match model.tokens.as_slice() {
-                [Token::Word(w)] => (w.clone(), model),
-                _ => return Err(model.bad(&format!("one of: {}", variants.join(", ")), &format!("{};", variants[0]))),
-            }
-        } else {
-            match self.tokens.as_slice() {
-                [Token::Word(w)] => (w.clone(), De { entry: self.entry.clone(), tokens: self.tokens.clone(), scope: self.scope.clone(), top: false }),
-                _ => return Err(self.bad(&format!("one of: {}", variants.join(", ")), &format!("{};", variants[0]))),
-            }
+        let allowed = variants.join(", ");
+        let tag = self.tag(&allowed)?;
+        let [Token::Word(name)] = tag.tokens.as_slice() else {
+            return Err(tag.bad(&format!("one of: {allowed}"), &format!("{};", variants[0])));
         };
         if !variants.contains(&name.as_str()) {
             return Err(Error::Placed(format!(
-                "{}: keyword '{}' has unknown value '{name}'{}; allowed values: {}",
-                place(&tag_place.entry.file, tag_place.entry.line, &tag_place.scope),
-                tag_place.entry.keyword,
-                did_you_mean(&name, variants),
-                variants.join(", ")
+                "{}: keyword '{}' has unknown value '{name}'{}; allowed values: {allowed}",
+                place(&tag.entry.file, tag.entry.line, &tag.scope),
+                tag.entry.keyword,
+                did_you_mean(name, variants),
             )));
         }
-        visitor.visit_enum(Variant { name, de: self })
+        visitor.visit_enum(Variant { name: name.clone(), de: self })
     }
 
     fn deserialize_identifier<V: Visitor<'de>>(self, visitor: V) -> std::result::Result<V::Value, Error> {
@@ -679,7 +680,7 @@ impl<'de> de::VariantAccess<'de> for De {
 
     /// A sub-model without coefficients: `model` is its dictionary's only keyword.
     fn unit_variant(self) -> std::result::Result<(), Error> {
-        if self.entry.dict.is_some() && self.tokens.is_empty() {
+        if self.is_dict() {
             self.struct_entries(&[MODEL_KEY], &[])?;
         }
         Ok(())
