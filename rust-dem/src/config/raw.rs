@@ -3,7 +3,9 @@
 //! in the field types. [`super::Settings`] is built from it.
 //!
 //! Defaults that depend on other keywords (`wallFriction` = `wallRatio`
-//! times `friction`, ...) and checks across keywords are in `super`.
+//! times `friction`, ...) and checks across keywords are in `super`. The
+//! fields are the keywords; their meaning and units are documented on the
+//! public types of `super` they become.
 
 use serde::Deserialize;
 use serde::de::{self, Deserializer};

@@ -213,9 +213,13 @@ impl Dict {
             .arg(path)
             .output()
             .map_err(|e| DemError::Io(format!("cannot run {}: {e}", exe.display())))?;
+        let stderr = String::from_utf8_lossy(&out.stderr);
         if !out.status.success() {
-            let msg = String::from_utf8_lossy(&out.stderr);
-            return Err(DemError::Input(msg.trim().to_string()));
+            return Err(DemError::Input(stderr.trim().to_string()));
+        }
+        if !stderr.trim().is_empty() {
+            // OpenFOAM's warnings while reading
+            eprintln!("{}", stderr.trim_end());
         }
         Self::from_json(&String::from_utf8_lossy(&out.stdout))
     }
