@@ -786,6 +786,14 @@ mod tests {
     }
 
     #[test]
+    fn switches_take_openfoams_words() {
+        for (w, v) in [("on", true), ("off", false), ("yes", true), ("no", false), ("true", true), ("false", false), ("y", true), ("n", false), ("none", false)] {
+            assert_eq!(tree(&value("s", 1, &format!(r#"["{w}"]"#))).value::<bool>("s").unwrap(), v, "{w}");
+        }
+        assert!(tree(&value("s", 1, "[1]")).value::<bool>("s").is_err());
+    }
+
+    #[test]
     fn pattern_keywords_supply_the_fields_they_match() {
         let d = tree(r#"{"keyword": "(youngsModulus|x)", "file": "F", "line": 2, "pattern": true, "value": [3]}"#);
         assert_eq!(d.deserialize::<Small>().unwrap().youngs_modulus, 3.0);
