@@ -35,7 +35,6 @@ pub mod world;
 // Settings, files, the plug monitor, the C ABI.
 pub mod config;
 pub mod coupled_run;
-pub mod dict;
 pub mod error;
 pub mod ffi;
 pub mod io;
