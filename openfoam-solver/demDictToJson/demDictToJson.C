@@ -38,6 +38,12 @@ int main(int argc, char* argv[])
 {
     using namespace Foam;
 
+    // The JSON alone on stdout: OpenFOAM's own messages (Info, Warning, as
+    // "PWD is invalid" when the caller's PWD is stale) go through std::cout,
+    // which is pointed at stderr; the JSON is written to the real stdout.
+    std::ostream json(std::cout.rdbuf());
+    std::cout.rdbuf(std::cerr.rdbuf());
+
     if (argc != 2 || argv[1][0] == '-')
     {
         std::cerr
@@ -76,7 +82,8 @@ int main(int argc, char* argv[])
     {
         IFstream is(file);
         const dictionary dict(is);
-        std::cout << dictToJson(file)(dict);
+        json << dictToJson(file)(dict);
+        json.flush();
     }
     catch (const IOerror& e)
     {

@@ -109,13 +109,15 @@ expect_failure "outlet patch missing from the mesh is named" \
 SAME=0 expect_failure "laminarSwitch patch missing from the mesh is named" \
     "set_entry coupling.laminarSwitch.patch entry" \
     "entry" "laminarSwitch" "inlet, outlet, walls, frontAndBack"
-expect_failure "laminarSwitch with a laminar turbulence model says there is no nut" \
+# The turbulence model and the ddt scheme are the solver's to check (rust-dem
+# check reads demProperties and the mesh, not turbulenceProperties or fvSchemes).
+CHECK=0 expect_failure "laminarSwitch with a laminar turbulence model says there is no nut" \
     "foamDictionary -entry simulationType -set laminar constant/turbulenceProperties > /dev/null" \
     "laminarSwitch" "no turbulent viscosity nut" "laminar"
 expect_failure "unknown faceConductance is named with the valid ones" \
     "set_entry coupling.faceConductance harmonc" \
-    "coupling.faceConductance 'harmonc'" "linear harmonic"
-expect_failure "harmonic faceConductance with a ddt scheme other than Euler is refused" \
+    "dictionary 'coupling'" "faceConductance" "'harmonc'" "linear, harmonic"
+CHECK=0 expect_failure "harmonic faceConductance with a ddt scheme other than Euler is refused" \
     "set_entry coupling.faceConductance harmonic; foamDictionary -entry ddtSchemes.default -set backward system/fvSchemes > /dev/null" \
     "ddt(voidfraction,U)" "backward" "only Euler"
 expect_failure "DEM step above the stability limit states the limit" \
@@ -171,4 +173,15 @@ particles { diameter \$d; density \${rho}; youngsModulus #eval{ 2*5e4 }; }
 contact { rollingFriction #eval{ 0.5*0.002 }; }
 #remove (rho d)
 DICT"
+
+# A caller whose PWD is stale (a script that changed directory without
+# updating it): OpenFOAM warns on its own output, which must not reach the
+# JSON that rust-dem parses.
+if (cd "$base" && env PWD=/ demDictToJson constant/demProperties 2>/dev/null |
+        python3 -c 'import json, sys; json.load(sys.stdin)') &&
+   (cd "$base" && env PWD=/ rust-dem check . > "$SCRATCH/log.stalepwd" 2>&1); then
+    ok "demDictToJson and rust-dem check with a stale PWD: the JSON alone on stdout"
+else
+    not_ok "demDictToJson and rust-dem check with a stale PWD" "$(cat "$SCRATCH/log.stalepwd" 2>/dev/null)"
+fi
 finish

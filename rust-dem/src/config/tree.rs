@@ -209,6 +209,11 @@ impl Dict {
             // not sourced it).
             cmd.env("WM_PROJECT_DIR", "/usr/share/openfoam");
         }
+        if let Ok(dir) = std::env::current_dir() {
+            // OpenFOAM warns when PWD is not the working directory (a caller
+            // that changed directory without updating it).
+            cmd.env("PWD", dir);
+        }
         let out = cmd
             .arg(path)
             .output()
