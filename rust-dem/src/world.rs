@@ -11,7 +11,7 @@
 //! calls them.
 
 use crate::Vec3;
-use crate::broad_phase::{NeighbourList, Periodicity};
+use crate::broad_phase::{NeighbourList, Periodicity, particle_skins};
 use crate::config::Settings;
 use crate::contact::{ContactLaw, ContactLaws};
 use crate::coupling::{self, CouplingFields};
@@ -109,6 +109,9 @@ pub struct World {
     scratch: PairScratch,
     /// Once-printed warnings.
     warnings: Warnings,
+    /// DEM step of the current CFD step [s] (the DEM step limit before the
+    /// first): sets the skins of fast particles at a rebuild.
+    sub_step: f64,
     /// Largest overlap / radius of the latest force evaluation (1 before the
     /// first): a bound on every wall overlap at the positions before a drift.
     last_overlap_ratio: f64,
@@ -156,6 +159,7 @@ impl World {
             scratch: PairScratch::default(),
             warnings: Warnings::default(),
             last_overlap_ratio: 1.0,
+            sub_step: dem_dt,
             pools: Pools::new(threads)?,
             settings,
         })
@@ -360,6 +364,7 @@ impl World {
         }
         let n_sub = ((dt / self.dem_dt) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
         let h = dt / n_sub as f64;
+        self.sub_step = h;
         self.coupling.sums.reset(geo.mesh.n_cells());
         self.stats.max_overlap_ratio = 0.0;
         self.stats.substeps = n_sub;
@@ -465,10 +470,9 @@ impl World {
         }
         let fastest = verlet::fastest(&self.particles, &flags);
         if !flags.is_empty() && !geo.walls.triangles.is_empty() {
-            let skin = self.settings.skin;
             for f in flags.iter().filter(|f| f.wrapped) {
                 let x = self.particles.pos[f.i];
-                self.contacts.add_wall_candidates(f.i, &x, self.particles.radius[f.i] + skin, &geo.walls);
+                self.contacts.add_wall_candidates(f.i, &x, self.particles.radius[f.i], &geo.walls);
             }
         }
         let lost = verlet::remove_tunnelled(&mut self.particles, &mut self.contacts, geo, &flags, self.time + h, h);
@@ -487,8 +491,9 @@ impl World {
     fn compute_forces(&mut self, geo: &Geometry, h: f64) {
         let skin = self.settings.skin;
         let t0 = std::time::Instant::now();
-        if self.contacts.needs_rebuild(&self.particles.pos, skin, &geo.per) {
-            self.contacts.rebuild(&mut self.particles, &geo.walls, skin, &geo.per);
+        if self.contacts.needs_rebuild(&self.particles.pos, &geo.per) {
+            let skins = particle_skins(&self.particles.vel, skin, self.sub_step);
+            self.contacts.rebuild(&mut self.particles, &geo.walls, skin, &skins, &geo.per);
         }
         let t0 = lap(&mut self.timers.neighbour_list, t0);
         let inp = ForceInputs {

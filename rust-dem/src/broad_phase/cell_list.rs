@@ -1,5 +1,6 @@
 //! A cell list (uniform bins) over the domain, periodic where the domain
-//! is: the candidate pairs closer than a cut-off.
+//! is: the candidate pairs closer than a cut-off, and the particles near a
+//! point (for the few fast particles whose reach is longer).
 
 use super::Periodicity;
 use crate::Vec3;
@@ -11,6 +12,17 @@ pub struct CellList {
     bin_start: Vec<u32>,
     items: Vec<u32>,
     bin_of: Vec<u32>,
+    /// The grid of the last [`CellList::pairs`]: lower corner [m], bins per
+    /// axis, bins per metre.
+    grid: Grid,
+}
+
+/// A uniform grid of bins.
+#[derive(Debug, Default, Clone, Copy)]
+struct Grid {
+    lo: Vec3,
+    nb: [usize; 3],
+    inv_h: Vec3,
 }
 
 impl CellList {
@@ -53,6 +65,7 @@ impl CellList {
         for k in 0..3 {
             inv_h[k] = nb[k] as f64 / (hi[k] - lo[k]).max(cutoff);
         }
+        self.grid = Grid { lo, nb, inv_h };
         let total = nb[0] * nb[1] * nb[2];
         let bin3 = |p: &Vec3| -> [usize; 3] {
             let mut b = [0; 3];
@@ -144,6 +157,38 @@ impl CellList {
             pairs.extend(r);
         }
     }
+
+    /// Calls `f` with every particle of the last [`CellList::pairs`] whose
+    /// bin meets the box of half-width `range` [m] around `x` (periodic where
+    /// `per` is), each once: a superset of those within `range` of `x`.
+    pub fn for_each_near(&self, x: &Vec3, range: f64, per: &Periodicity, mut f: impl FnMut(u32)) {
+        let Grid { lo, nb, inv_h } = self.grid;
+        if self.bin_start.len() < 2 {
+            return;
+        }
+        // The distinct bins along each axis.
+        let mut axes: [Vec<usize>; 3] = Default::default();
+        for k in 0..3 {
+            let a = ((x[k] - range - lo[k]) * inv_h[k]).floor() as i64;
+            let b = ((x[k] + range - lo[k]) * inv_h[k]).floor() as i64;
+            let n = nb[k] as i64;
+            axes[k] = if per.axes[k] {
+                if b - a + 1 >= n { (0..nb[k]).collect() } else { (a..=b).map(|v| v.rem_euclid(n) as usize).collect() }
+            } else {
+                (a.clamp(0, n - 1)..=b.clamp(0, n - 1)).map(|v| v as usize).collect()
+            };
+        }
+        for &bz in &axes[2] {
+            for &by in &axes[1] {
+                for &bx in &axes[0] {
+                    let bin = (bz * nb[1] + by) * nb[0] + bx;
+                    for &j in &self.items[self.bin_start[bin] as usize..self.bin_start[bin + 1] as usize] {
+                        f(j);
+                    }
+                }
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -170,6 +215,29 @@ mod tests {
         got.sort();
         assert_eq!(got, want);
         assert!(!want.is_empty());
+    }
+
+    #[test]
+    fn box_query_finds_every_particle_within_its_range() {
+        let per = Periodicity { lo: Vec3::zeros(), len: Vec3::new(1.0, 1.0, 0.12), axes: [true, false, true] };
+        let mut rng = SplitMix64::new(5);
+        let pos: Vec<Vec3> = (0..800).map(|_| Vec3::new(rng.uniform(), rng.uniform(), 0.12 * rng.uniform())).collect();
+        let mut cells = CellList::default();
+        cells.pairs(&pos, 0.05, &per, &mut Vec::new());
+        for (q, range) in [(0usize, 0.05), (1, 0.17), (2, 0.4), (3, 0.01)] {
+            let x = pos[q];
+            let mut got = Vec::new();
+            cells.for_each_near(&x, range, &per, |j| got.push(j));
+            let n = got.len();
+            got.sort();
+            got.dedup();
+            assert_eq!(got.len(), n, "a particle was visited twice");
+            let want: Vec<u32> = (0..pos.len() as u32).filter(|&j| per.separation(&x, &pos[j as usize]).norm() < range).collect();
+            assert!(!want.is_empty());
+            for j in want {
+                assert!(got.binary_search(&j).is_ok(), "particle {j} within {range} of particle {q} not visited");
+            }
+        }
     }
 
 }

@@ -57,7 +57,8 @@ pub struct WallSlot {
     pub interior: bool,
 }
 
-/// Verlet list: every pair closer than the contact distance plus the skin,
+/// Verlet list: every pair closer than the contact distance plus the mean
+/// of the two particles' skins ([`super::skin`]),
 /// stored by the smaller index (CSR), with a reverse index for gathering the
 /// forces on the larger one; and the candidate wall triangles per particle.
 #[derive(Debug, Default)]
@@ -78,6 +79,8 @@ pub struct NeighbourList {
     pub walls: Vec<Vec<WallSlot>>,
     /// Positions at the last build.
     x_build: Vec<Vec3>,
+    /// Skin of each particle at the last build [m].
+    skins: Vec<f64>,
     /// False when the list must be rebuilt (particles added, removed, read).
     pub valid: bool,
     /// Histories read from a restart, applied at the next build.
@@ -86,6 +89,8 @@ pub struct NeighbourList {
     /// them, so that the list (and the order of its force sums) is exactly
     /// the one of the run that wrote the state.
     pub restore_build: Option<Vec<Vec3>>,
+    /// Skins read from a restart, used with `restore_build`.
+    pub restore_skins: Option<Vec<f64>>,
     /// Number of builds so far.
     pub builds: u64,
     cells: CellList,
@@ -93,13 +98,15 @@ pub struct NeighbourList {
 }
 
 impl NeighbourList {
-    /// True when some particle moved more than half the skin since the build.
-    pub fn needs_rebuild(&self, pos: &[Vec3], skin: f64, per: &Periodicity) -> bool {
+    /// True when some particle moved more than half its skin since the build.
+    pub fn needs_rebuild(&self, pos: &[Vec3], per: &Periodicity) -> bool {
         if !self.valid || self.x_build.len() != pos.len() {
             return true;
         }
-        let lim2 = 0.25 * skin * skin;
-        pos.par_iter().zip(self.x_build.par_iter()).with_min_len(4096).any(|(x, x0)| per.separation(x, x0).norm_squared() > lim2)
+        pos.par_iter().zip(self.x_build.par_iter()).zip(self.skins.par_iter()).with_min_len(4096).any(|((x, x0), &s)| {
+            let half = 0.5 * s;
+            per.separation(x, x0).norm_squared() > half * half
+        })
     }
 
     /// Histories of the contacts active now, by key.
@@ -145,11 +152,15 @@ impl NeighbourList {
     /// A particle that wrapped across a periodic plane needs the wall
     /// triangles of its new side as candidates too (its old ones stay until
     /// the next build, so their histories can pass on).
-    pub fn add_wall_candidates(&mut self, i: usize, x: &Vec3, reach: f64, walls: &Walls) {
+    /// `r` is the particle's radius [m].
+    pub fn add_wall_candidates(&mut self, i: usize, x: &Vec3, r: f64, walls: &Walls) {
         if !self.valid || i >= self.walls.len() {
             return;
         }
-        for &t in walls.candidates(x) {
+        let reach = r + self.skins[i];
+        let mut near = Vec::new();
+        walls.candidates_within(x, reach, &mut near);
+        for &t in &near {
             let slots = &mut self.walls[i];
             if slots.iter().all(|s| s.tri as usize != t) && (x - walls.triangles[t].closest_point(x)).norm_squared() < reach * reach {
                 slots.push(WallSlot { tri: t as u32, hist: History::default(), closest: Vec3::zeros(), overlap: 0.0, interior: false });
@@ -162,9 +173,16 @@ impl NeighbourList {
         &self.x_build
     }
 
+    /// Skins the list was built with (for the restart state).
+    pub fn build_skins(&self) -> &[f64] {
+        &self.skins
+    }
+
     /// Sort the particles spatially and rebuild the lists; histories follow
-    /// their contacts by particle id.
-    pub fn rebuild(&mut self, p: &mut Particles, walls: &Walls, skin: f64, per: &Periodicity) {
+    /// their contacts by particle id. `skin` [m] is the shared skin and
+    /// `skins` the skin of each particle (in the current order, at least
+    /// `skin`; [`super::particle_skins`]).
+    pub fn rebuild(&mut self, p: &mut Particles, walls: &Walls, skin: f64, skins: &[f64], per: &Periodicity) {
         // Histories follow their contacts. While no particle was added or
         // removed since the last build (the usual case: a rebuild because
         // particles moved), each new pair is looked up in the old lists
@@ -175,9 +193,10 @@ impl NeighbourList {
         self.pending.clear();
         let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
         let cutoff = 2.0 * r_max + skin;
-        let mut build_pos = match self.restore_build.take() {
-            Some(x) if x.len() == p.len() => x,
-            _ => p.pos.clone(),
+        let (mut build_pos, mut build_skins) = match (self.restore_build.take(), self.restore_skins.take()) {
+            (Some(x), Some(s)) if x.len() == p.len() && s.len() == p.len() => (x, s),
+            (Some(x), None) if x.len() == p.len() => (x, vec![skin; p.len()]),
+            _ => (p.pos.clone(), skins.to_vec()),
         };
         let order = spatial_order(&build_pos, cutoff);
         p.permute(&order);
@@ -188,18 +207,50 @@ impl NeighbourList {
             walls: std::mem::take(&mut self.walls),
         });
         build_pos = order.iter().map(|&i| build_pos[i as usize]).collect();
+        build_skins = order.iter().map(|&i| build_skins[i as usize]).collect();
         let n = p.len();
+        let fast: Vec<bool> = build_skins.iter().map(|&s| s > skin).collect();
+        let any_fast = fast.iter().any(|&f| f);
 
         self.cells.pairs(&build_pos, cutoff, per, &mut self.scratch);
-        // Group by the smaller index (CSR), then by the larger: a fixed order
-        // of the force sums whatever the binning.
-        // Keep only pairs within their own contact distance plus the skin.
+        // Keep only pairs within their own contact distance plus the skin,
+        // of two particles with the shared skin.
         let (pos, rad) = (&build_pos, &p.radius);
         self.scratch.retain(|&(i, j)| {
             let (i, j) = (i as usize, j as usize);
             let lim = rad[i] + rad[j] + skin;
-            per.separation(&pos[i], &pos[j]).norm_squared() < lim * lim
+            !(any_fast && (fast[i] || fast[j])) && per.separation(&pos[i], &pos[j]).norm_squared() < lim * lim
         });
+        if any_fast {
+            // The pairs of a fast particle, within r_i + r_j + (s_i + s_j) / 2,
+            // from a search around it as wide as its longest pair can be; a
+            // pair of two fast particles from the smaller index.
+            let s_max = build_skins.iter().cloned().fold(0.0, f64::max);
+            let (cells, sk) = (&self.cells, &build_skins);
+            let fast_idx: Vec<u32> = (0..n as u32).filter(|&i| fast[i as usize]).collect();
+            let extra: Vec<(u32, u32)> = fast_idx
+                .par_iter()
+                .flat_map_iter(|&f| {
+                    let fi = f as usize;
+                    let mut out = Vec::new();
+                    let range = rad[fi] + r_max + 0.5 * (sk[fi] + s_max);
+                    cells.for_each_near(&pos[fi], range, per, |j| {
+                        let ju = j as usize;
+                        if j == f || (fast[ju] && j < f) {
+                            return;
+                        }
+                        let lim = rad[fi] + rad[ju] + 0.5 * (sk[fi] + sk[ju]);
+                        if per.separation(&pos[fi], &pos[ju]).norm_squared() < lim * lim {
+                            out.push(if f < j { (f, j) } else { (j, f) });
+                        }
+                    });
+                    out.into_iter()
+                })
+                .collect();
+            self.scratch.extend(extra);
+        }
+        // Group by the smaller index (CSR), then by the larger: a fixed order
+        // of the force sums whatever the binning.
         // Counting sort by i, then each particle's short list by j: the order
         // (and so the order of the force sums) is fixed whatever the binning.
         {
@@ -260,14 +311,21 @@ impl NeighbourList {
             *slot += 1;
         }
 
-        let (bp, rad) = (&build_pos, &p.radius);
+        let (bp, rad, sk) = (&build_pos, &p.radius, &build_skins);
         self.walls = (0..n)
             .into_par_iter()
             .map(|i| {
                 let x = bp[i];
-                let reach = rad[i] + skin;
+                let reach = rad[i] + sk[i];
                 let mut slots = Vec::new();
-                for &t in walls.candidates(&x) {
+                let mut near = Vec::new();
+                let candidates = if sk[i] > skin {
+                    walls.candidates_within(&x, reach, &mut near);
+                    &near[..]
+                } else {
+                    walls.candidates(&x)
+                };
+                for &t in candidates {
                     if (x - walls.triangles[t].closest_point(&x)).norm_squared() < reach * reach {
                         let hist = match &old {
                             Some(o) => o.wall(order[i], t as u32),
@@ -280,10 +338,12 @@ impl NeighbourList {
             })
             .collect();
         self.x_build = build_pos;
+        self.skins = build_skins;
         self.valid = true;
         self.builds += 1;
     }
 }
+
 
 /// The lists of the previous build, indexed by the particle order of that
 /// build.

@@ -190,6 +190,34 @@ impl Walls {
         &self.items[self.offsets[k]..self.offsets[k + 1]]
     }
 
+    /// Triangles that may lie within `reach` [m] of `x`, in increasing
+    /// order, into `out`: the bin's candidates when `reach` is within the
+    /// binning reach, else those of every bin the box of half-width
+    /// `reach` - (binning reach) around `x` touches (for a fast particle,
+    /// whose neighbour-list skin is longer).
+    pub fn candidates_within(&self, x: &Vec3, reach: f64, out: &mut Vec<usize>) {
+        out.clear();
+        if reach <= self.reach {
+            out.extend_from_slice(self.candidates(x));
+            return;
+        }
+        if self.triangles.is_empty() {
+            return;
+        }
+        let d = Vec3::repeat(reach - self.reach);
+        let (lo, hi) = (self.bin(&(x - d)), self.bin(&(x + d)));
+        for k in lo[2]..=hi[2] {
+            for j in lo[1]..=hi[1] {
+                for i in lo[0]..=hi[0] {
+                    let b = (k * self.n[1] + j) * self.n[0] + i;
+                    out.extend_from_slice(&self.items[self.offsets[b]..self.offsets[b + 1]]);
+                }
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+    }
+
     /// The lowest-numbered triangle that the path of a particle centre from
     /// `p0` to `p1` passes through (tunnelling), if any. A path shorter than
     /// the binning reach only needs the candidates of `p0` (a triangle it

@@ -22,6 +22,10 @@ struct State {
     history: Vec<(u64, u64, History)>,
     /// Positions the neighbour list was built from (same order as particles).
     list_build: Vec<crate::Vec3>,
+    /// Skins the neighbour list was built with (absent in older states:
+    /// the shared skin).
+    #[serde(default)]
+    list_skin: Vec<f64>,
     injector: Option<InjectorState>,
     stats: Stats,
     /// Plug-monitor state (absent in states written without a monitor).
@@ -49,6 +53,7 @@ pub fn write_state(world: &World, dir: &Path) -> Result<()> {
         particles: world.particles.clone(),
         history,
         list_build: world.contacts.build_positions().to_vec(),
+        list_skin: world.contacts.build_skins().to_vec(),
         injector: world.injector.as_ref().map(|i| i.state.clone()),
         stats: world.stats.clone(),
         monitor: world.monitor_state,
@@ -92,6 +97,7 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
     world.contacts = Default::default();
     world.contacts.pending = s.history.into_iter().map(|(a, b, v)| ((a, b), v)).collect();
     world.contacts.restore_build = Some(s.list_build);
+    world.contacts.restore_skins = (!s.list_skin.is_empty()).then_some(s.list_skin);
     world.stats = s.stats;
     world.monitor_state = s.monitor;
     match (world.injector.as_mut(), s.injector) {
