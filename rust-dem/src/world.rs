@@ -491,9 +491,13 @@ impl World {
     fn compute_forces(&mut self, geo: &Geometry, h: f64) {
         let skin = self.settings.skin;
         let t0 = std::time::Instant::now();
-        if self.contacts.needs_rebuild(&self.particles.pos, &geo.per) {
+        // After a restart the first build restores the lists of the run that
+        // wrote the state; that run may have rebuilt them right here.
+        while self.contacts.needs_rebuild(&self.particles.pos, &geo.per) {
             let skins = particle_skins(&self.particles.vel, skin, self.sub_step);
-            self.contacts.rebuild(&mut self.particles, &geo.walls, skin, &skins, &geo.per);
+            if !self.contacts.rebuild(&mut self.particles, &geo.walls, skin, &skins, &geo.per) {
+                break;
+            }
         }
         let t0 = lap(&mut self.timers.neighbour_list, t0);
         let inp = ForceInputs {
