@@ -494,7 +494,11 @@ impl World {
         // After a restart the first build restores the lists of the run that
         // wrote the state; that run may have rebuilt them right here.
         while self.contacts.needs_rebuild(&self.particles.pos, &geo.per) {
-            let skins = particle_skins(&self.particles.vel, skin, self.sub_step);
+            let skins = if self.settings.adaptive_skin {
+                particle_skins(&self.particles.vel, skin, self.sub_step)
+            } else {
+                vec![skin; self.particles.len()]
+            };
             if !self.contacts.rebuild(&mut self.particles, &geo.walls, skin, &skins, &geo.per) {
                 break;
             }

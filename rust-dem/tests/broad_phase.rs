@@ -1,4 +1,5 @@
-//! The neighbour list with per-particle skins (rust-dem/src/broad_phase/skin.rs):
+//! The neighbour list with per-particle skins (`neighbourList { adaptiveSkin
+//! on; }`, rust-dem/src/broad_phase/skin.rs):
 //! a few fast particles among slow ones no longer force a rebuild every few
 //! steps, and no contact is ever missed.
 //!
@@ -17,11 +18,11 @@ use rust_dem::rng::SplitMix64;
 const R: f64 = 2e-4;
 const SKIN: f64 = 2e-4;
 
-fn scene() -> World {
+fn scene(adaptive: bool) -> World {
     let text = format!(
         "particles {{ diameter {d:e}; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
          contact {{ restitution 0.5; friction 0.0; }}
-         neighbourList {{ skin {SKIN:e}; }}
+         neighbourList {{ skin {SKIN:e}; adaptiveSkin {adaptive}; }}
          periodic (z);
          output {{ vtk off; }}
          coupling {{ forces (); }}
@@ -86,23 +87,33 @@ fn list_is_complete(w: &World) -> Result<(), String> {
 /// the Rayleigh time (21 us), i.e. about 170 rebuilds in 400 steps. With its
 /// own skin of 2 x 16 steps of travel (capped at 8 shared skins) it rebuilds
 /// about every 16 steps; the slow particles every 200 or more. The bound
-/// asserted is 60 (a third of the shared-skin count), which collisions
-/// that speed particles up or turn them can use up.
+/// asserted is a third of the shared-skin count, which collisions that
+/// speed particles up or turn them can use up. The same scene with the
+/// shared skin (the default) rebuilds at least that often, and its list is
+/// complete too.
 #[test]
 fn fast_particles_keep_the_list_complete_with_few_rebuilds() {
-    let mut w = scene();
-    let h = w.dem_dt;
-    let mut contacts = 0;
-    for step in 0..400 {
-        w.evolve(h).unwrap();
-        contacts += w.stats.contacts;
-        if let Err(e) = list_is_complete(&w) {
-            panic!("step {step}: {e}");
+    let mut builds = [0u64; 2];
+    for (k, adaptive) in [true, false].into_iter().enumerate() {
+        let mut w = scene(adaptive);
+        let h = w.dem_dt;
+        let mut contacts = 0;
+        for step in 0..400 {
+            w.evolve(h).unwrap();
+            contacts += w.stats.contacts;
+            if let Err(e) = list_is_complete(&w) {
+                panic!("adaptiveSkin {adaptive}, step {step}: {e}");
+            }
+        }
+        builds[k] = w.contacts.builds;
+        let shared_skin = 400.0 / (0.5 * SKIN / (2.0 * h));
+        println!("adaptiveSkin {adaptive}: dt {h:e} s, builds {} in 400 steps (shared skin: about {shared_skin:.0}), contact-steps {contacts}", builds[k]);
+        assert!(contacts > 0, "no contact happened: the scene tests nothing");
+        if adaptive {
+            assert!((builds[k] as f64) < shared_skin / 3.0, "{} builds, shared skin about {shared_skin:.0}", builds[k]);
+        } else {
+            assert!((builds[k] as f64) > shared_skin / 3.0, "{} builds with the shared skin", builds[k]);
         }
     }
-    let builds = w.contacts.builds;
-    let shared_skin = 400.0 / (0.5 * SKIN / (2.0 * h));
-    println!("dt {h:e} s, builds {builds} in 400 steps (shared skin: about {shared_skin:.0}), contact-steps {contacts}");
-    assert!(contacts > 0, "no contact happened: the scene tests nothing");
-    assert!((builds as f64) < shared_skin / 3.0, "{builds} builds, shared skin about {shared_skin:.0}");
 }
+

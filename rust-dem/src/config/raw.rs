@@ -356,6 +356,7 @@ pub struct Output {
 #[serde(rename_all = "camelCase")]
 pub struct NeighbourList {
     pub skin: Option<Ranged<Positive>>,
+    pub adaptive_skin: Option<bool>,
 }
 
 /// `monitor/calibration` (read by the solver; checked here).

@@ -53,7 +53,12 @@ pub fn write_state(world: &World, dir: &Path) -> Result<()> {
         particles: world.particles.clone(),
         history,
         list_build: world.contacts.build_positions().to_vec(),
-        list_skin: world.contacts.build_skins().to_vec(),
+        // Only when a skin differs from the shared one (older readers and
+        // uniform lists need none).
+        list_skin: {
+            let s = world.contacts.build_skins();
+            if s.iter().all(|&k| k == world.settings.skin) { Vec::new() } else { s.to_vec() }
+        },
         injector: world.injector.as_ref().map(|i| i.state.clone()),
         stats: world.stats.clone(),
         monitor: world.monitor_state,
