@@ -22,9 +22,9 @@ struct State {
     history: Vec<(u64, u64, History)>,
     /// Positions the neighbour list was built from (same order as particles).
     list_build: Vec<crate::Vec3>,
-    /// Skins the neighbour list was built with (absent in older states:
-    /// the shared skin).
-    #[serde(default)]
+    /// Skins the neighbour list was built with, when one differs from the
+    /// shared skin (absent: all are the shared skin).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     list_skin: Vec<f64>,
     injector: Option<InjectorState>,
     stats: Stats,
