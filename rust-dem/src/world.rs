@@ -109,9 +109,6 @@ pub struct World {
     scratch: PairScratch,
     /// Once-printed warnings.
     warnings: Warnings,
-    /// DEM step of the current CFD step [s] (the DEM step limit before the
-    /// first): sets the skins of fast particles at a rebuild.
-    sub_step: f64,
     /// Largest overlap / radius of the latest force evaluation (1 before the
     /// first): a bound on every wall overlap at the positions before a drift.
     last_overlap_ratio: f64,
@@ -159,7 +156,6 @@ impl World {
             scratch: PairScratch::default(),
             warnings: Warnings::default(),
             last_overlap_ratio: 1.0,
-            sub_step: dem_dt,
             pools: Pools::new(threads)?,
             settings,
         })
@@ -364,7 +360,6 @@ impl World {
         }
         let n_sub = ((dt / self.dem_dt) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
         let h = dt / n_sub as f64;
-        self.sub_step = h;
         self.coupling.sums.reset(geo.mesh.n_cells());
         self.stats.max_overlap_ratio = 0.0;
         self.stats.substeps = n_sub;
@@ -495,7 +490,7 @@ impl World {
         // wrote the state; that run may have rebuilt them right here.
         while self.contacts.needs_rebuild(&self.particles.pos, &geo.per) {
             let skins = if self.settings.adaptive_skin {
-                particle_skins(&self.particles.vel, skin, self.sub_step)
+                particle_skins(&self.particles.vel, skin)
             } else {
                 vec![skin; self.particles.len()]
             };

@@ -84,13 +84,13 @@ fn list_is_complete(w: &World) -> Result<(), String> {
 /// collide (contacts happen), and the list is rebuilt far less often than
 /// the shared skin would ask: a 2 m/s particle crosses half the 0.2 mm skin
 /// in 0.1 mm / (2 m/s h), about 2.4 steps at the default step h = 20 % of
-/// the Rayleigh time (21 us), i.e. about 170 rebuilds in 400 steps. With its
-/// own skin of 2 x 16 steps of travel (capped at 8 shared skins) it rebuilds
-/// about every 16 steps; the slow particles every 200 or more. The bound
-/// asserted is a third of the shared-skin count, which collisions that
-/// speed particles up or turn them can use up. The same scene with the
-/// shared skin (the default) rebuilds at least that often, and its list is
-/// complete too.
+/// the Rayleigh time (21 us), i.e. about 170 rebuilds in 400 steps. With a
+/// skin of its own (the shared one times its speed over the 95 % quantile
+/// of the speeds, capped at 8 shared skins: 1.6 mm) it rebuilds about every
+/// 19 steps; the slow particles every 90 or more. The bound asserted is a
+/// third of the shared-skin count, which collisions that speed particles up
+/// or turn them can use up. The same scene with the shared skin (the
+/// default) rebuilds more often than that, and its list is complete too.
 #[test]
 fn fast_particles_keep_the_list_complete_with_few_rebuilds() {
     let mut builds = [0u64; 2];

@@ -12,25 +12,31 @@
 
 use crate::Vec3;
 
-/// A particle's skin is set to last this many DEM steps at its speed at the
-/// build (twice that many steps of travel cover its half-skin trigger).
-pub const TARGET_STEPS: f64 = 16.0;
+/// Particles faster than this quantile of the speeds get skins of their
+/// own; the others share the skin, which then sets how often the list is
+/// rebuilt (a flow that carries most particles fast is left as it was: a
+/// longer skin for most of them would cost more in pairs than it saves).
+pub const SHARED_QUANTILE: f64 = 0.95;
 
 /// The longest skin, in shared skins: a faster particle rebuilds the list
 /// sooner, as every particle did before (its candidate search grows with the
 /// square of its skin in a slab).
 pub const MAX_RATIO: f64 = 8.0;
 
-/// The skin of each particle [m] for velocities `vel` [m/s], shared skin
-/// `skin` [m] and DEM step `h` [s]: `skin`, or 2 TARGET_STEPS |v| h when that
-/// is longer (at most MAX_RATIO `skin`).
-pub fn particle_skins(vel: &[Vec3], skin: f64, h: f64) -> Vec<f64> {
-    let k = 2.0 * TARGET_STEPS * h;
+/// The skin of each particle [m] for velocities `vel` [m/s] and shared skin
+/// `skin` [m]: a particle faster than the speed v_q of the SHARED_QUANTILE
+/// gets `skin` |v| / v_q (at most MAX_RATIO `skin`), so that it crosses half
+/// its skin no sooner than a particle at v_q crosses half the shared one;
+/// every other particle gets `skin`.
+pub fn particle_skins(vel: &[Vec3], skin: f64) -> Vec<f64> {
+    let speed: Vec<f64> = vel.iter().map(|v| v.norm()).collect();
+    if speed.is_empty() {
+        return Vec::new();
+    }
+    let mut sorted = speed.clone();
+    let k = ((speed.len() - 1) as f64 * SHARED_QUANTILE) as usize;
+    let (_, v_q, _) = sorted.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+    let v_q = *v_q;
     let cap = MAX_RATIO * skin;
-    vel.iter()
-        .map(|v| {
-            let s = k * v.norm();
-            if s > skin { s.min(cap) } else { skin }
-        })
-        .collect()
+    speed.iter().map(|&v| if v > v_q && v_q > 0.0 { (skin * (v / v_q)).min(cap) } else if v > 0.0 && v_q == 0.0 { cap } else { skin }).collect()
 }
