@@ -17,7 +17,7 @@
     scene.py resize STATE.json OUT.json --n N --seed S
         A DEM-only scene of N particles made from the state: tiled through the
         periodic thickness (k copies, k = ceil(N / n)) and then thinned at
-        random to N. Prints k: the mesh must be k times as thick.
+        random to N, at t = 0. Prints k: the mesh must be k times as thick.
     scene.py dpm-positions STATE.json OUT
         The particle centres as a `kinematicCloudPositions` file for
         OpenFOAM's manualInjection.
@@ -281,6 +281,7 @@ def resize(args):
     s["history"] = [h for h in hist if h[0] in kept_ids and h[1] in kept_ids]
     s["next_id"] = stride * k
     s["injector"] = None
+    s["time"] = 0.0          # the DEM-only runs start at t = 0
     json.dump(s, open(args.out, "w"))
     print(k)
 
