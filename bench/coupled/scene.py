@@ -127,13 +127,11 @@ def deposits(n, grid):
     first along a profile that grows towards the plate), 15 % in a thin
     layer behind it."""
     out = []
-    for share, x0, x1, shape in (
-        (0.85, 0.020, PLATE_X0 - R - 1e-6, lambda x: 0.1 + ((x - 0.020) / (PLATE_X0 - 0.020)) ** 2),
-        (0.15, PLATE_X1 + R + 1e-6, 0.160, lambda x: 1.0 - 0.8 * (x - PLATE_X1) / (0.160 - PLATE_X1)),
-    ):
-        m = round(share * n) if share < 1 - 1e-9 or not out else n - len(out)
-        if x0 > PLATE_X1:
-            m = n - len(out)
+    # (x range, profile: relative height of the deposit along x)
+    upstream = (0.020, PLATE_X0 - R - 1e-6, lambda x: 0.1 + ((x - 0.020) / (PLATE_X0 - 0.020)) ** 2)
+    behind = (PLATE_X1 + R + 1e-6, 0.160, lambda x: 1.0 - 0.8 * (x - PLATE_X1) / (0.160 - PLATE_X1))
+    for k, (x0, x1, shape) in enumerate((upstream, behind)):
+        m = round(0.85 * n) if k == 0 else n - len(out)
         cand = []
         for k, z in enumerate(Z_LAYERS):
             for (x, y) in hex_points(x0, x1, WALL_GAP, GAP_Y0 - R - 1e-6, PACK, k):
