@@ -55,7 +55,8 @@ def coupled_stages(log):
         ps += int(pm.group(1)) * int(pm.group(3))
         n.append(int(pm.group(1)))
         contacts.append(int(pm.group(2)))
-    return dict(total=float(m.group(1)), dem=float(m.group(2)), stages=stages, particle_steps=ps,
+    b = re.search(r"; (\d+) neighbour-list builds", log)
+    return dict(total=float(m.group(1)), dem=float(m.group(2)), stages=stages, particle_steps=ps, builds=int(b.group(1)) if b else None,
                 steps=len(n), n_mean=sum(n) / len(n), contacts_mean=sum(contacts) / len(contacts))
 
 
@@ -111,13 +112,14 @@ else:
 p("")
 p("DEM stages of the coupled run, microseconds per particle and DEM sub-step (all steps of the best run;")
 p("the solver's 'Time: ... of which DEM calls' line over the particles x sub-steps of its 'DEM:' lines):")
-hdr = "  threads  " + "  ".join(f"{s:>14}" for s in STAGES + ["other", "DEM calls"]) + "   DEM share"
+hdr = "  threads  " + "  ".join(f"{s:>14}" for s in STAGES + ["other", "DEM calls"]) + "   DEM share   sub-steps per build"
 p(hdr)
 for t in (1, 2):
     i = coupled_stages(best(c[t])["log"])
     row = [i["stages"].get(s, 0.0) for s in STAGES] + [i["stages"].get("other", 0.0), i["dem"]]
     share = i["dem"] / (i["steps"] * dt) / best(c[t])["wall_per_sim_s"]
-    p(f"  {t:>7}  " + "  ".join(f"{1e6 * v / i['particle_steps']:>14.3f}" for v in row) + f"   {100 * share:8.0f} %")
+    per_build = f"{i['particle_steps'] / i['n_mean'] / i['builds']:22.1f}" if i.get("builds") else f"{'-':>22}"
+    p(f"  {t:>7}  " + "  ".join(f"{1e6 * v / i['particle_steps']:>14.3f}" for v in row) + f"   {100 * share:8.0f} %" + per_build)
 p("  (DEM share: DEM calls per simulated s over the timed coupled figure; the DEM calls include the first steps)")
 p("")
 p("DEM only (rust-dem run on the state tiled through the periodic thickness, or thinned; quiescent fluid):")

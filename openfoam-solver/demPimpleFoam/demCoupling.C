@@ -478,7 +478,8 @@ Foam::demCoupling::~demCoupling()
                 << s.time_integrate << ", locate " << s.time_locate
                 << ", coupling " << s.time_coupling << ", insertion "
                 << s.time_insertion << ", other " << demTime_ - stages
-                << ") and fluid " << total - demTime_ << " s" << endl;
+                << ") and fluid " << total - demTime_ << " s; "
+                << s.n_builds << " neighbour-list builds" << endl;
         }
     }
     if (world_ && lib_.world_destroy)

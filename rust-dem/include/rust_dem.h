@@ -185,6 +185,8 @@ typedef struct RdemStats {
   double time_coupling;
   // Wall time so far in insertion [s].
   double time_insertion;
+  // Neighbour-list builds so far.
+  uint64_t n_builds;
 } RdemStats;
 
 // Receiver of the library's messages: `level` 0 for a note, 1 for a

@@ -170,6 +170,8 @@ pub struct RdemStats {
     pub time_coupling: f64,
     /// Wall time so far in insertion [s].
     pub time_insertion: f64,
+    /// Neighbour-list builds so far.
+    pub n_builds: u64,
 }
 
 /// What the solver measured on the fluid at the end of a CFD step.
@@ -649,6 +651,7 @@ pub unsafe extern "C" fn rdem_world_stats(world: *const RdemWorld, out: *mut Rde
             time_locate: wd.timers.locate,
             time_coupling: wd.timers.coupling,
             time_insertion: wd.timers.insertion,
+            n_builds: wd.contacts.builds,
         };
         Ok(())
     })
