@@ -110,40 +110,7 @@ fn results_do_not_depend_on_the_thread_count() {
 /// neighbour-list build positions are part of the state).
 #[test]
 fn restart_continues_bit_for_bit() {
-    let dir = std::env::temp_dir().join(format!("rust_dem_cohesion_restart_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let mut w = settling_world(2);
-    for _ in 0..15 {
-        w.evolve(0.5e-3).unwrap();
-    }
-    rust_dem::io::write_state(&w, &dir).unwrap();
-    let contacts_at_write = w.stats.contacts;
-    for _ in 0..15 {
-        w.evolve(0.5e-3).unwrap();
-    }
-
-    let mut w2 = world(&settling_dict(1), Vec3::new(0.0, -9.81, 0.0), settling_mesh());
-    rust_dem::io::read_state(&mut w2, &dir).unwrap();
-    for _ in 0..15 {
-        w2.evolve(0.5e-3).unwrap();
-    }
-    let _ = std::fs::remove_dir_all(&dir);
-    println!("test 5: contacts at the write {contacts_at_write}, at the end {}", w.stats.contacts);
-    assert!(contacts_at_write > 50, "no contact histories to carry over");
-    assert_eq!(w.time.to_bits(), w2.time.to_bits());
-    assert_eq!(snapshot(&w), snapshot(&w2));
-    let ft = |w: &World| {
-        let mut v: Vec<(u64, [u64; 6])> = (0..w.particles.len())
-            .map(|i| {
-                let (f, t) = (w.particles.force[i], w.particles.torque[i]);
-                (w.particles.id[i], [f.x, f.y, f.z, t.x, t.y, t.z].map(f64::to_bits))
-            })
-            .collect();
-        v.sort_by_key(|e| e.0);
-        v
-    };
-    assert_eq!(ft(&w), ft(&w2));
-    assert_eq!(w.next_id, w2.next_id);
+    restart_equality(settling_dict, "shared_skin");
 }
 
 /// Test 5c: the same restart with per-particle skins (`adaptiveSkin on`):
@@ -151,21 +118,22 @@ fn restart_continues_bit_for_bit() {
 /// the state rebuilds its list at the first force evaluation after the
 /// write, which the restarted run must do too (it did not before the
 /// restored build was checked again).
+#[test]
+fn restart_with_adaptive_skins_continues_bit_for_bit() {
+    restart_equality(adaptive_dict, "adaptive_skin");
+}
+
 fn adaptive_dict(threads: usize) -> String {
     settling_dict(threads) + " neighbourList { adaptiveSkin on; }"
 }
 
-fn adaptive_world(threads: usize) -> World {
-    let mut w = world(&adaptive_dict(threads), Vec3::new(0.0, -9.81, 0.0), settling_mesh());
-    fill_settling(&mut w, 42);
-    w
-}
-
-#[test]
-fn restart_with_adaptive_skins_continues_bit_for_bit() {
-    let dir = std::env::temp_dir().join(format!("rust_dem_adaptive_restart_{}", std::process::id()));
+/// Runs the restart of test 5 with the settings `dict` (given the thread
+/// count) and checks the restarted world against the one that went on.
+fn restart_equality(dict: fn(usize) -> String, tag: &str) {
+    let dir = std::env::temp_dir().join(format!("rust_dem_{tag}_restart_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let mut w = adaptive_world(2);
+    let mut w = world(&dict(2), Vec3::new(0.0, -9.81, 0.0), settling_mesh());
+    fill_settling(&mut w, 42);
     for _ in 0..15 {
         w.evolve(0.5e-3).unwrap();
     }
@@ -175,13 +143,13 @@ fn restart_with_adaptive_skins_continues_bit_for_bit() {
         w.evolve(0.5e-3).unwrap();
     }
 
-    let mut w2 = world(&adaptive_dict(1), Vec3::new(0.0, -9.81, 0.0), settling_mesh());
+    let mut w2 = world(&dict(1), Vec3::new(0.0, -9.81, 0.0), settling_mesh());
     rust_dem::io::read_state(&mut w2, &dir).unwrap();
     for _ in 0..15 {
         w2.evolve(0.5e-3).unwrap();
     }
     let _ = std::fs::remove_dir_all(&dir);
-    println!("test 5: contacts at the write {contacts_at_write}, at the end {}", w.stats.contacts);
+    println!("test 5 ({tag}): contacts at the write {contacts_at_write}, at the end {}", w.stats.contacts);
     assert!(contacts_at_write > 50, "no contact histories to carry over");
     assert_eq!(w.time.to_bits(), w2.time.to_bits());
     assert_eq!(snapshot(&w), snapshot(&w2));
@@ -198,6 +166,7 @@ fn restart_with_adaptive_skins_continues_bit_for_bit() {
     assert_eq!(ft(&w), ft(&w2));
     assert_eq!(w.next_id, w2.next_id);
 }
+
 
 /// Test 5b: a state written before the per-particle damping sums were kept
 /// (`particles.damping` missing from state.json, as in states of earlier
