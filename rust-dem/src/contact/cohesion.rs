@@ -17,7 +17,7 @@ pub struct Cohesion {
 
 impl Cohesion {
     /// Cohesion force F_C = 1.5 pi gamma R_c [N].
-    #[inline]
+    #[inline(always)]
     pub fn force(&self, g: &ContactGeometry) -> f64 {
         let rc = match self.radius {
             CohesionRadius::Effective => g.r_eff,

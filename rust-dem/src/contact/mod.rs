@@ -147,7 +147,7 @@ pub struct ContactForce {
 impl ContactForce {
     /// Torque on a particle of radius `r` from the tangential force, for the
     /// contact normal `n` pointing towards that particle's centre side as for i.
-    #[inline]
+    #[inline(always)]
     pub fn tangential_torque(&self, n: &Vec3, r: f64, overlap: f64) -> Vec3 {
         (-n * (r - 0.5 * overlap)).cross(&self.tangential)
     }
@@ -221,7 +221,7 @@ impl ContactLaw {
     /// (forces::damping_limit). `COHESION` and `ROLLING` select at compile
     /// time whether those sub-models run, so a scene pays only for what it
     /// switches on.
-    #[inline]
+    #[inline(always)]
     pub fn force<const COHESION: bool, const ROLLING: bool>(
         &self,
         g: &ContactGeometry,

@@ -45,7 +45,7 @@ impl Normal {
     /// Force and stiffnesses at overlap `delta` [m] for the effective
     /// radius `r_eff` [m]. Hertz: a = sqrt(R* delta), S_n = 2 E* a,
     /// F = 2/3 S_n delta = 4/3 E* sqrt(R*) delta^(3/2), S_t = 8 G* a.
-    #[inline]
+    #[inline(always)]
     pub fn stiffness(&self, r_eff: f64, delta: f64) -> Stiffness {
         match *self {
             Normal::Hertz { e_star, g_star } => {

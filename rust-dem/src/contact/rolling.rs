@@ -13,7 +13,7 @@ impl Rolling {
     /// Constant torque mu_r R* |F_n| [N m] on particle i against the
     /// relative rolling velocity (the part of `omega_rel` [rad/s] normal to
     /// `n`); `r_eff` [m], `f_rep` the repulsive normal force [N].
-    #[inline]
+    #[inline(always)]
     pub fn torque(&self, omega_rel: &Vec3, n: &Vec3, r_eff: f64, f_rep: f64) -> Vec3 {
         let w = omega_rel - n * omega_rel.dot(n);
         let wn = w.norm();

@@ -27,7 +27,7 @@ impl Tangential {
     /// from i, advanced here by `dt` [s]), the unit normal `n`, the
     /// tangential relative velocity `v_t` [m/s], the `spring` and the
     /// repulsive normal force `f_rep` [N].
-    #[inline]
+    #[inline(always)]
     pub fn force(&self, xi: &mut Vec3, n: &Vec3, v_t: &Vec3, dt: f64, spring: Spring, f_rep: f64) -> Vec3 {
         let (s_t, gamma_t) = (spring.stiffness, spring.damping);
         // Rotate the spring into the tangent plane, keeping its length.

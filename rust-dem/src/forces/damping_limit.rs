@@ -14,7 +14,7 @@ pub const DAMPING_LIMIT: f64 = 1.0;
 
 /// Factor on the damping of a particle of mass `m` whose contacts asked for
 /// the damping sum `d` at the last evaluation.
-#[inline]
+#[inline(always)]
 pub fn damping_factor(d: f64, m: f64, dt: f64) -> f64 {
     let x = d * dt / m;
     if x > DAMPING_LIMIT { DAMPING_LIMIT / x } else { 1.0 }
