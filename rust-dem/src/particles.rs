@@ -1,6 +1,7 @@
 //! Particle state, stored as a structure of arrays.
 
 use crate::Vec3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// All particles of a world. Index `i` refers to the same particle in every
@@ -79,22 +80,23 @@ impl Particles {
         keep(&mut self.damping, remove);
     }
 
-    /// Reorder all arrays: the particle at `order[k]` moves to index k.
+    /// Reorder all arrays: the particle at `order[k]` moves to index k. The
+    /// arrays are reordered in parallel (a copy each: no arithmetic).
     pub fn permute(&mut self, order: &[u32]) {
-        fn apply<T: Clone>(v: &mut Vec<T>, order: &[u32]) {
+        fn apply<T: Clone + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
             let old = std::mem::take(v);
-            v.extend(order.iter().map(|&i| old[i as usize].clone()));
+            *v = order.par_iter().with_min_len(4096).map(|&i| old[i as usize].clone()).collect();
         }
-        apply(&mut self.id, order);
-        apply(&mut self.pos, order);
-        apply(&mut self.vel, order);
-        apply(&mut self.omega, order);
-        apply(&mut self.radius, order);
-        apply(&mut self.mass, order);
-        apply(&mut self.force, order);
-        apply(&mut self.torque, order);
-        apply(&mut self.cell, order);
-        apply(&mut self.damping, order);
+        let Particles { id, pos, vel, omega, radius, mass, force, torque, cell, damping } = self;
+        rayon::join(
+            || rayon::join(|| (apply(id, order), apply(pos, order)), || (apply(vel, order), apply(omega, order))),
+            || {
+                rayon::join(
+                    || (apply(radius, order), apply(mass, order), apply(cell, order)),
+                    || (apply(force, order), apply(torque, order), apply(damping, order)),
+                )
+            },
+        );
     }
 
     /// Moment of inertia of particle `i`, solid sphere: I = 2/5 m r^2 [kg m^2].

@@ -211,8 +211,8 @@ impl NeighbourList {
             hist: std::mem::take(&mut self.hist),
             walls: std::mem::take(&mut self.walls),
         });
-        build_pos = order.iter().map(|&i| build_pos[i as usize]).collect();
-        build_skins = order.iter().map(|&i| build_skins[i as usize]).collect();
+        build_pos = order.par_iter().with_min_len(4096).map(|&i| build_pos[i as usize]).collect();
+        build_skins = order.par_iter().with_min_len(4096).map(|&i| build_skins[i as usize]).collect();
         let n = p.len();
         let fast: Vec<bool> = build_skins.iter().map(|&s| s > skin).collect();
         let any_fast = fast.iter().any(|&f| f);
