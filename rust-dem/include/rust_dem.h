@@ -309,7 +309,7 @@ enum RdemStatus rdem_world_read(struct RdemWorld *world, const char *dir);
 enum RdemStatus rdem_world_stats(const struct RdemWorld *world, struct RdemStats *out);
 
 // Send the library's messages (warnings and notes, see
-// `diagnostics::log`) to `callback` with `user`, for every world of the
+// `diagnostics::messages`) to `callback` with `user`, for every world of the
 // process; a null callback sends them to standard error again (the
 // default). The solver passes one that prints with OpenFOAM's `Info` and
 // `Warning`.

@@ -9,7 +9,7 @@
 
 use crate::Vec3;
 use crate::coupled_run::CoupledRun;
-use crate::diagnostics::log::{self, Level};
+use crate::diagnostics::messages::{self, Level};
 use crate::error::DemError;
 use crate::geometry::mesh::{FoamMesh, Patch};
 use crate::io;
@@ -397,7 +397,7 @@ pub unsafe extern "C" fn rdem_world_destroy(world: *mut RdemWorld) {
             let w = unsafe { Box::from_raw(world) };
             // The summary of the plug monitor as the run ends.
             if let Err(e) = w.run.write_summary() {
-                log::warning(&e.to_string());
+                messages::warning(&e.to_string());
             }
             drop(w)
         }));
@@ -658,7 +658,7 @@ pub unsafe extern "C" fn rdem_world_stats(world: *const RdemWorld, out: *mut Rde
 }
 
 /// Send the library's messages (warnings and notes, see
-/// `diagnostics::log`) to `callback` with `user`, for every world of the
+/// `diagnostics::messages`) to `callback` with `user`, for every world of the
 /// process; a null callback sends them to standard error again (the
 /// default). The solver passes one that prints with OpenFOAM's `Info` and
 /// `Warning`.
@@ -677,10 +677,10 @@ pub unsafe extern "C" fn rdem_set_log_callback(callback: RdemLogCallback, user: 
     unsafe impl Sync for User {}
     guard(|| {
         match callback {
-            None => log::set_sink(None),
+            None => messages::set_sink(None),
             Some(cb) => {
                 let user = User(user);
-                log::set_sink(Some(Box::new(move |level: Level, msg: &str| {
+                messages::set_sink(Some(Box::new(move |level: Level, msg: &str| {
                     let c = CString::new(msg.replace('\0', " ")).unwrap_or_default();
                     let u = &user;
                     // SAFETY: contract of rdem_set_log_callback; the string

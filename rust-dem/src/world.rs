@@ -282,7 +282,7 @@ impl World {
             )));
         }
         if worst > 0.0 {
-            crate::diagnostics::log::info(&format!("{}: {n} particles, largest initial overlap {:.2} % of the radius", path.display(), 100.0 * worst));
+            crate::diagnostics::messages::info(&format!("{}: {n} particles, largest initial overlap {:.2} % of the radius", path.display(), 100.0 * worst));
         }
         Ok(n)
     }

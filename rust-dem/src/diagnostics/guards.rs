@@ -119,7 +119,7 @@ impl Guards {
         }
         if steps < warn && !self.warned_resolution {
             self.warned_resolution = true;
-            crate::diagnostics::log::warning(&format!(
+            crate::diagnostics::messages::warning(&format!(
                 "a linear contact lasts {t_c:.3e} s, only {steps:.2} DEM steps of {h:.3e} s; \
                  set timeStep deltaT <= {:.3e} s for a sound restitution. Printed once.",
                 t_c / warn
@@ -162,7 +162,7 @@ impl Guards {
             self.under_resolved_steps += 1;
             if !self.warned_resolution {
                 self.warned_resolution = true;
-                crate::diagnostics::log::warning(&format!(
+                crate::diagnostics::messages::warning(&format!(
                     "at t = {t} s particle {} moves at {v:.3e} m/s: a contact with {with} at that speed \
                      lasts {t_c:.3e} s, only {steps:.2} DEM steps of {h:.3e} s (restitution is off by more than 10 % below \
                      {warn}, energy is gained below about 3); for such speeds set timeStep {}. Printed once.",
@@ -175,7 +175,7 @@ impl Guards {
             self.fast_steps += 1;
             if !self.warned_fast {
                 self.warned_fast = true;
-                crate::diagnostics::log::warning(&format!(
+                crate::diagnostics::messages::warning(&format!(
                     "at t = {t} s particle {} moves {:.2} radii per DEM step ({v:.3e} m/s, step {h:.3e} s): \
                      it can pass through a wall or another particle in one step; keep v deltaT below the radius \
                      (deltaT < {:.3e} s at this speed). Printed once.",

@@ -2,11 +2,11 @@
 //! it computes. Run-time guards of the step ([`guards`]), overlaps
 //! ([`overlap`]), deposits ([`deposits`]), statistics ([`stats`]), the
 //! once-printed warnings ([`warnings`]), stage timers ([`timers`]), and the
-//! one way the library speaks ([`log`]).
+//! one way the library speaks ([`messages`]).
 
 pub mod deposits;
 pub mod guards;
-pub mod log;
+pub mod messages;
 pub mod overlap;
 pub mod stats;
 pub mod timers;

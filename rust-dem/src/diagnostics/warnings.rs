@@ -19,7 +19,7 @@ impl Warnings {
     pub fn after_forces(&mut self, st: &ContactStats, time: f64, h: f64) {
         if st.contact_damping > 1.0 && !self.overdamped && h > 0.0 {
             self.overdamped = true;
-            crate::diagnostics::log::warning(&format!(
+            crate::diagnostics::messages::warning(&format!(
                 "at t = {} s a contact's normal damping is gamma_n dt / m* = {:.2}: the damping \
                  time is shorter than the DEM step, the explicit step overshoots it, and such contacts do not rebound \
                  with the set restitution (a head-on pair of the paper's ice set to e_n 0.05 rebounds at 0.033 at \
@@ -32,7 +32,7 @@ impl Warnings {
         }
         if st.damping_limited > 0 && !self.damping_limited {
             self.damping_limited = true;
-            crate::diagnostics::log::warning(&format!(
+            crate::diagnostics::messages::warning(&format!(
                 "at t = {} s the normal damping of {} contacts was scaled down to keep the explicit \
                  step stable: a particle's contacts sum to gamma_n dt / m = {:.2} (limit {}), as in piles of strongly \
                  damped contacts (low restitution, lubrication). Those contacts rebound more than the set restitution; \
@@ -50,7 +50,7 @@ impl Warnings {
     /// step, `limit` the setting overlapWarning.
     pub fn overlap(&mut self, ratio: f64, limit: f64, time: f64) {
         if ratio > limit && !self.overlap {
-            crate::diagnostics::log::warning(&format!(
+            crate::diagnostics::messages::warning(&format!(
                 "overlap of {:.0} % of the radius at t = {} s (overlapWarning {:.0} %); \
                  the particles may be too soft for the forces on them",
                 100.0 * ratio,

@@ -167,7 +167,7 @@ impl Injector {
                     if !self.warned {
                         self.warned = true;
                         let place = if self.props.region.is_some() { "into its region".to_string() } else { format!("through patch '{}'", self.props.patch) };
-                        crate::diagnostics::log::warning(&format!(
+                        crate::diagnostics::messages::warning(&format!(
                             "injection {place}: no room for {:.0} more particles at t = {} s \
                              ({placed} placed in this step); they are deferred to later steps, never dropped \
                              (the backlog is in the state and dem.dat's injected column shows what entered). \

@@ -56,7 +56,7 @@ pub fn locate(p: &mut Particles, list: &mut NeighbourList, geo: &Geometry, time:
             out.outflow += 1;
         } else {
             let name = patch.map(|k| geo.mesh.patches[k].name.as_str()).unwrap_or("?");
-            crate::diagnostics::log::warning(&format!(
+            crate::diagnostics::messages::warning(&format!(
                 "particle {} left the mesh through patch '{}' at t = {} s \
                  (x = {:?}); removed. The DEM step may be too large for its speed.",
                 p.id[i],

@@ -119,7 +119,7 @@ pub fn remove_tunnelled(p: &mut Particles, list: &mut NeighbourList, geo: &Geome
     let mut n = 0;
     for f in flags.iter().filter(|f| f.crossed.is_some()) {
         let (i, t) = (f.i, f.crossed.unwrap_or_default());
-        crate::diagnostics::log::warning(&format!(
+        crate::diagnostics::messages::warning(&format!(
             "particle {} passed through a wall in one DEM step at t = {} s (wall triangle {t} \
              near {:?}; speed {:.3e} m/s, step {h:.3e} s, radius {:.3e} m); removed and counted as lost. \
              The DEM step is too large for this speed or the contact too soft for the force on it.",
