@@ -152,7 +152,7 @@ impl World {
             geometry: None,
             laws,
             fluid: FluidSample::new(0, gravity),
-            coupling: CouplingFields { satellites: coupling::void_fraction::satellite_points(), ..Default::default() },
+            coupling: CouplingFields::new(0),
             scratch: PairScratch::default(),
             warnings: Warnings::default(),
             last_overlap_ratio: 1.0,
@@ -212,8 +212,7 @@ impl World {
         };
         let n = mesh.n_cells();
         self.fluid.cells = FluidSample::new(n, self.fluid.props.g).cells;
-        self.coupling.alpha = vec![1.0; n];
-        self.coupling.sums.reset(n);
+        self.coupling = CouplingFields::new(n);
         self.geometry = Some(Geometry { mesh, walls, per, outflow });
         if let Some(file) = self.settings.initial_particles.clone() {
             if self.particles.is_empty() {
@@ -300,12 +299,6 @@ impl World {
     /// The periodic box (after `set_mesh`).
     pub fn periodicity(&self) -> Option<&Periodicity> {
         self.geometry.as_ref().map(|g| &g.per)
-    }
-
-    /// The contact laws of pairs and walls (the temperature law changes them
-    /// during a run).
-    pub fn laws(&self) -> &ContactLaws {
-        &self.laws
     }
 
     /// True when the solver must pass curl(U) (lift is on).
@@ -489,12 +482,8 @@ impl World {
         // After a restart the first build restores the lists of the run that
         // wrote the state; that run may have rebuilt them right here.
         while self.contacts.needs_rebuild(&self.particles.pos, &geo.per) {
-            let skins = if self.settings.adaptive_skin {
-                particle_skins(&self.particles.vel, skin)
-            } else {
-                vec![skin; self.particles.len()]
-            };
-            if !self.contacts.rebuild(&mut self.particles, &geo.walls, skin, &skins, &geo.per) {
+            let skins = self.settings.adaptive_skin.then(|| particle_skins(&self.particles.vel, skin));
+            if !self.contacts.rebuild(&mut self.particles, &geo.walls, skin, skins.as_deref(), &geo.per) {
                 break;
             }
         }

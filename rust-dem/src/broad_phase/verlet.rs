@@ -181,13 +181,13 @@ impl NeighbourList {
     /// Sort the particles spatially and rebuild the lists; histories follow
     /// their contacts by particle id. `skin` [m] is the shared skin and
     /// `skins` the skin of each particle (in the current order, at least
-    /// `skin`; [`super::particle_skins`]).
+    /// `skin`; [`super::particle_skins`]), or None: all share `skin`.
     ///
     /// Returns true when the build was the one of a restart (the lists of
     /// the run that wrote the state, from its build positions and skins):
     /// the caller then asks [`Self::needs_rebuild`] again, as that run did
     /// with those lists.
-    pub fn rebuild(&mut self, p: &mut Particles, walls: &Walls, skin: f64, skins: &[f64], per: &Periodicity) -> bool {
+    pub fn rebuild(&mut self, p: &mut Particles, walls: &Walls, skin: f64, skins: Option<&[f64]>, per: &Periodicity) -> bool {
         // Histories follow their contacts. While no particle was added or
         // removed since the last build (the usual case: a rebuild because
         // particles moved), each new pair is looked up in the old lists
@@ -201,7 +201,7 @@ impl NeighbourList {
         let (mut build_pos, mut build_skins, restored) = match (self.restore_build.take(), self.restore_skins.take()) {
             (Some(x), Some(s)) if x.len() == p.len() && s.len() == p.len() => (x, s, true),
             (Some(x), None) if x.len() == p.len() => (x, vec![skin; p.len()], true),
-            _ => (p.pos.clone(), skins.to_vec(), false),
+            _ => (p.pos.clone(), skins.map_or_else(|| vec![skin; p.len()], <[f64]>::to_vec), false),
         };
         let order = spatial_order(&build_pos, cutoff);
         p.permute(&order);

@@ -137,8 +137,6 @@ pub struct ContactForce {
     pub tangential: Vec3,
     /// Rolling-resistance torque on i [N m]; the partner gets minus this.
     pub rolling: Vec3,
-    /// Normal force magnitude without cohesion (repulsive part) [N].
-    pub normal_repulsive: f64,
     /// Normal damping coefficient gamma_n this contact asks for, before any
     /// limit [kg/s] (summed per particle for the next step's limit).
     pub damping_rate: f64,
@@ -252,7 +250,7 @@ impl ContactLaw {
 
         let force = n * (f_rep - f_c) + f_t;
         let rolling = if ROLLING && self.rolling.coefficient > 0.0 { self.rolling.torque(&g.omega_rel, &n, g.r_eff, f_rep) } else { Vec3::zeros() };
-        ContactForce { force, tangential: f_t, rolling, normal_repulsive: f_rep, damping_rate: gamma_wanted }
+        ContactForce { force, tangential: f_t, rolling, damping_rate: gamma_wanted }
     }
 }
 
