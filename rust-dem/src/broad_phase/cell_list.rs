@@ -25,17 +25,85 @@ struct Grid {
     inv_h: Vec3,
 }
 
-impl CellList {
-    /// All pairs (i, j), i < j, whose centres are closer than `cutoff`
-    /// (under periodic images), appended to `pairs` (grouped by bin, not sorted).
-    pub fn pairs(&mut self, pos: &[Vec3], cutoff: f64, per: &Periodicity, pairs: &mut Vec<(u32, u32)>) {
-        pairs.clear();
-        let n = pos.len();
-        if n < 2 {
-            return;
+/// Particles per parallel task of [`CellList::rows`].
+const ROWS_PER_TASK: usize = 1024;
+
+impl Grid {
+    /// The bin of `p` along each axis (clamped into the grid).
+    #[inline]
+    fn bin3(&self, p: &Vec3) -> [usize; 3] {
+        let mut b = [0; 3];
+        for k in 0..3 {
+            b[k] = (((p[k] - self.lo[k]) * self.inv_h[k]).max(0.0) as usize).min(self.nb[k] - 1);
         }
-        // Bins at least `cutoff` wide; at least 3 along a periodic axis
-        // (else neighbouring bins coincide); at most ~2 n bins in total.
+        b
+    }
+
+    /// Flat index of a bin.
+    #[inline]
+    fn flat(&self, b: [usize; 3]) -> usize {
+        (b[2] * self.nb[1] + b[1]) * self.nb[0] + b[0]
+    }
+
+    /// The bin of a flat index.
+    #[inline]
+    fn unflat(&self, f: usize) -> [usize; 3] {
+        let nb = self.nb;
+        [f % nb[0], (f / nb[0]) % nb[1], f / (nb[0] * nb[1])]
+    }
+
+    /// The distinct bins next to bin `c` along every axis, `c` among them
+    /// (periodic wrap, no repeats), into `out`. (Bins of half the cut-off
+    /// and two on either side were measured slower in the slab: more bins
+    /// to visit for fewer candidates.)
+    fn stencil(&self, c: [usize; 3], per: &Periodicity, out: &mut Vec<u32>) {
+        let nb = self.nb;
+        // The distinct bins along each axis (a periodic axis has 3 bins or
+        // more, or one).
+        let mut axes = [[0usize; 3]; 3];
+        let mut len = [0usize; 3];
+        for k in 0..3 {
+            let n = nb[k] as i64;
+            for d in -1i64..=1 {
+                let v = c[k] as i64 + d;
+                let q = if n == 1 {
+                    if d != 0 {
+                        continue;
+                    }
+                    0
+                } else if v < 0 || v >= n {
+                    if !per.axes[k] {
+                        continue;
+                    }
+                    v.rem_euclid(n) as usize
+                } else {
+                    v as usize
+                };
+                axes[k][len[k]] = q;
+                len[k] += 1;
+            }
+        }
+        out.clear();
+        for &z in &axes[2][..len[2]] {
+            for &y in &axes[1][..len[1]] {
+                for &x in &axes[0][..len[0]] {
+                    out.push(self.flat([x, y, z]) as u32);
+                }
+            }
+        }
+    }
+}
+
+impl CellList {
+    /// Sort the particles `pos` into bins at least `cutoff` [m] wide
+    /// (periodic where `per` is), so that a particle's partners closer than
+    /// `cutoff` are in its bin or the next ones; the grid is kept for the
+    /// queries below.
+    fn bin(&mut self, pos: &[Vec3], cutoff: f64, per: &Periodicity) {
+        let n = pos.len();
+        // Bins at least `cutoff` wide; along a periodic axis at least 3 of
+        // them (else the stencil wraps onto itself) or one; at most ~2 n
+        // bins in total.
         let mut nb = [1usize; 3];
         let mut lo = Vec3::repeat(f64::MAX);
         let mut hi = Vec3::repeat(f64::MIN);
@@ -67,18 +135,12 @@ impl CellList {
         }
         self.grid = Grid { lo, nb, inv_h };
         let total = nb[0] * nb[1] * nb[2];
-        let bin3 = |p: &Vec3| -> [usize; 3] {
-            let mut b = [0; 3];
-            for k in 0..3 {
-                b[k] = (((p[k] - lo[k]) * inv_h[k]).max(0.0) as usize).min(nb[k] - 1);
-            }
-            b
-        };
-        let flat = |b: [usize; 3]| (b[2] * nb[1] + b[1]) * nb[0] + b[0];
+        let grid = self.grid;
 
-        // Counting sort of the particles into bins.
+        // Counting sort of the particles into bins (each bin's particles in
+        // increasing index order).
         self.bin_of.clear();
-        self.bin_of.extend(pos.iter().map(|p| flat(bin3(p)) as u32));
+        self.bin_of.par_extend(pos.par_iter().with_min_len(4096).map(|p| grid.flat(grid.bin3(p)) as u32));
         self.bin_start.clear();
         self.bin_start.resize(total + 1, 0);
         for &b in &self.bin_of {
@@ -94,7 +156,19 @@ impl CellList {
             self.items[fill[b as usize] as usize] = i as u32;
             fill[b as usize] += 1;
         }
+    }
 
+    /// All pairs (i, j), i < j, whose centres are closer than `cutoff`
+    /// (under periodic images), appended to `pairs` (grouped by bin, not sorted).
+    pub fn pairs(&mut self, pos: &[Vec3], cutoff: f64, per: &Periodicity, pairs: &mut Vec<(u32, u32)>) {
+        pairs.clear();
+        if pos.len() < 2 {
+            self.bin_start.clear();
+            return;
+        }
+        self.bin(pos, cutoff, per);
+        let grid = self.grid;
+        let nb = grid.nb;
         let c2 = cutoff * cutoff;
         let (bin_start, items) = (&self.bin_start, &self.items);
         // One task per z-y row of bins, rows in order: the pairs come out in
@@ -106,37 +180,12 @@ impl CellList {
                 let mut out = Vec::new();
                 let mut stencil: Vec<u32> = Vec::with_capacity(27);
                 for bx in 0..nb[0] {
-                    let b = flat([bx, by, bz]);
+                    let b = grid.flat([bx, by, bz]);
                     let (s0, s1) = (bin_start[b] as usize, bin_start[b + 1] as usize);
                     if s0 == s1 {
                         continue;
                     }
-                    // The distinct neighbouring bins (periodic wrap, no repeats).
-                    stencil.clear();
-                    for dz in -1i64..=1 {
-                        for dy in -1i64..=1 {
-                            for dx in -1i64..=1 {
-                                let (d, c) = ([dx, dy, dz], [bx, by, bz]);
-                                let mut q = [0usize; 3];
-                                let mut ok = true;
-                                for k in 0..3 {
-                                    let v = c[k] as i64 + d[k];
-                                    if nb[k] == 1 {
-                                        ok &= d[k] == 0;
-                                    } else if v < 0 || v >= nb[k] as i64 {
-                                        ok &= per.axes[k];
-                                        q[k] = v.rem_euclid(nb[k] as i64) as usize;
-                                    } else {
-                                        q[k] = v as usize;
-                                    }
-                                }
-                                let f = flat(q) as u32;
-                                if ok && !stencil.contains(&f) {
-                                    stencil.push(f);
-                                }
-                            }
-                        }
-                    }
+                    grid.stencil([bx, by, bz], per, &mut stencil);
                     for &i in &items[s0..s1] {
                         let p = &pos[i as usize];
                         for &nbin in &stencil {
@@ -158,7 +207,81 @@ impl CellList {
         }
     }
 
-    /// Calls `f` with every particle of the last [`CellList::pairs`] whose
+    /// The pairs of a neighbour list in compressed rows: for every particle
+    /// i in index order, the particles j > i in its and the neighbouring
+    /// bins (closer than `cutoff` [m] can only be there) that `keep(i, j,
+    /// |x_i - x_j|^2)` accepts, in increasing j. Row i is
+    /// `pj[start[i]..start[i + 1]]`. The rows do not depend on the binning
+    /// or the number of threads; each pair is tested once, from its smaller
+    /// index, in parallel over the particles.
+    pub fn rows(
+        &mut self,
+        pos: &[Vec3],
+        cutoff: f64,
+        per: &Periodicity,
+        keep: impl Fn(u32, u32, f64) -> bool + Sync,
+        start: &mut Vec<u32>,
+        pj: &mut Vec<u32>,
+    ) {
+        let n = pos.len();
+        start.clear();
+        start.resize(n + 1, 0);
+        pj.clear();
+        if n < 2 {
+            self.bin_start.clear();
+            return;
+        }
+        self.bin(pos, cutoff, per);
+        let grid = self.grid;
+        let (bin_start, items, bin_of) = (&self.bin_start, &self.items, &self.bin_of);
+        // Particles are spatially sorted, so neighbours in index order
+        // mostly share a bin: each task keeps the stencil of its last bin.
+        let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(ROWS_PER_TASK))
+            .into_par_iter()
+            .map(|c| {
+                let (i0, i1) = (c * ROWS_PER_TASK, ((c + 1) * ROWS_PER_TASK).min(n));
+                let mut counts = Vec::with_capacity(i1 - i0);
+                let mut out = Vec::with_capacity(8 * (i1 - i0));
+                let mut stencil: Vec<u32> = Vec::with_capacity(27);
+                let mut last_bin = u32::MAX;
+                for i in i0..i1 {
+                    let b = bin_of[i];
+                    if b != last_bin {
+                        grid.stencil(grid.unflat(b as usize), per, &mut stencil);
+                        last_bin = b;
+                    }
+                    let row0 = out.len();
+                    let p = &pos[i];
+                    let iu = i as u32;
+                    for &nbin in &stencil {
+                        let bin = &items[bin_start[nbin as usize] as usize..bin_start[nbin as usize + 1] as usize];
+                        // A bin's particles are in increasing index order.
+                        for &j in &bin[bin.partition_point(|&j| j <= iu)..] {
+                            let d2 = per.separation(p, &pos[j as usize]).norm_squared();
+                            if keep(iu, j, d2) {
+                                out.push(j);
+                            }
+                        }
+                    }
+                    out[row0..].sort_unstable();
+                    counts.push((out.len() - row0) as u32);
+                }
+                (counts, out)
+            })
+            .collect();
+        pj.reserve(chunks.iter().map(|c| c.1.len()).sum());
+        let mut i = 0;
+        for (counts, out) in chunks {
+            for c in counts {
+                start[i + 1] = start[i] + c;
+                i += 1;
+            }
+            pj.extend_from_slice(&out);
+        }
+    }
+
+    /// Calls `f` with every particle of the last [`CellList::pairs`] or
+    /// [`CellList::rows`] whose
     /// bin meets the box of half-width `range` [m] around `x` (periodic where
     /// `per` is), each once: a superset of those within `range` of `x`.
     pub fn for_each_near(&self, x: &Vec3, range: f64, per: &Periodicity, mut f: impl FnMut(u32)) {
@@ -215,6 +338,33 @@ mod tests {
         got.sort();
         assert_eq!(got, want);
         assert!(!want.is_empty());
+    }
+
+    #[test]
+    fn rows_are_exactly_the_brute_force_pairs_in_order() {
+        // Periodic along x and z (z three bins thick, x many), walls in y;
+        // enough particles for several parallel tasks.
+        let per = Periodicity { lo: Vec3::zeros(), len: Vec3::new(1.0, 1.0, 0.16), axes: [true, false, true] };
+        let mut rng = SplitMix64::new(11);
+        let pos: Vec<Vec3> = (0..3000).map(|_| Vec3::new(rng.uniform(), rng.uniform(), 0.16 * rng.uniform())).collect();
+        let cut = 0.05;
+        // A filter that drops some pairs, as the neighbour list's does.
+        let keep = |i: u32, j: u32, d2: f64| d2 < cut * cut && (i + j) % 5 != 0;
+        let (mut start, mut pj) = (Vec::new(), Vec::new());
+        CellList::default().rows(&pos, cut, &per, keep, &mut start, &mut pj);
+        let mut want_start = vec![0u32];
+        let mut want = Vec::new();
+        for i in 0..pos.len() {
+            for j in i + 1..pos.len() {
+                if keep(i as u32, j as u32, per.separation(&pos[i], &pos[j]).norm_squared()) {
+                    want.push(j as u32);
+                }
+            }
+            want_start.push(want.len() as u32);
+        }
+        assert!(want.len() > 3000, "too few pairs to test: {}", want.len());
+        assert_eq!(start, want_start);
+        assert_eq!(pj, want);
     }
 
     #[test]

@@ -94,7 +94,6 @@ pub struct NeighbourList {
     /// Number of builds so far.
     pub builds: u64,
     cells: CellList,
-    scratch: Vec<(u32, u32)>,
 }
 
 impl NeighbourList {
@@ -217,23 +216,25 @@ impl NeighbourList {
         let fast: Vec<bool> = build_skins.iter().map(|&s| s > skin).collect();
         let any_fast = fast.iter().any(|&f| f);
 
-        self.cells.pairs(&build_pos, cutoff, per, &mut self.scratch);
-        // Keep only pairs within their own contact distance plus the skin,
-        // of two particles with the shared skin.
+        // The pairs within their own contact distance plus the skin, of two
+        // particles with the shared skin, in rows by the smaller index.
         let (pos, rad) = (&build_pos, &p.radius);
-        self.scratch.retain(|&(i, j)| {
+        let fast_ref = &fast;
+        let keep = |i: u32, j: u32, d2: f64| {
             let (i, j) = (i as usize, j as usize);
             let lim = rad[i] + rad[j] + skin;
-            !(any_fast && (fast[i] || fast[j])) && per.separation(&pos[i], &pos[j]).norm_squared() < lim * lim
-        });
+            !(any_fast && (fast_ref[i] || fast_ref[j])) && d2 < lim * lim
+        };
+        self.cells.rows(pos, cutoff, per, keep, &mut self.start, &mut self.pj);
         if any_fast {
             // The pairs of a fast particle, within r_i + r_j + (s_i + s_j) / 2,
             // from a search around it as wide as its longest pair can be; a
-            // pair of two fast particles from the smaller index.
+            // pair of two fast particles from the smaller index. Merged into
+            // the rows in increasing j.
             let s_max = build_skins.iter().cloned().fold(0.0, f64::max);
             let (cells, sk) = (&self.cells, &build_skins);
             let fast_idx: Vec<u32> = (0..n as u32).filter(|&i| fast[i as usize]).collect();
-            let extra: Vec<(u32, u32)> = fast_idx
+            let mut extra: Vec<(u32, u32)> = fast_idx
                 .par_iter()
                 .flat_map_iter(|&f| {
                     let fi = f as usize;
@@ -252,49 +253,32 @@ impl NeighbourList {
                     out.into_iter()
                 })
                 .collect();
-            self.scratch.extend(extra);
-        }
-        // Group by the smaller index (CSR), then by the larger: a fixed order
-        // of the force sums whatever the binning.
-        // Counting sort by i, then each particle's short list by j: the order
-        // (and so the order of the force sums) is fixed whatever the binning.
-        {
-            let mut count = vec![0u32; n + 1];
-            for &(i, _) in &self.scratch {
-                count[i as usize + 1] += 1;
-            }
-            for i in 0..n {
-                count[i + 1] += count[i];
-            }
-            let seg = count.clone();
-            let mut sorted = vec![(0u32, 0u32); self.scratch.len()];
-            for &(i, j) in &self.scratch {
-                let slot = &mut count[i as usize];
-                sorted[*slot as usize] = (i, j);
-                *slot += 1;
-            }
-            for i in 0..n {
-                sorted[seg[i] as usize..seg[i + 1] as usize].sort_unstable_by_key(|&(_, j)| j);
-            }
-            self.scratch = sorted;
+            extra.par_sort_unstable();
+            merge_rows(&mut self.start, &mut self.pj, &extra);
         }
         self.pi.clear();
-        self.pj.clear();
-        self.hist.clear();
-        self.start.clear();
-        self.start.resize(n + 1, 0);
+        self.pi.resize(self.pj.len(), 0);
+        {
+            let start = &self.start;
+            let mut rest = &mut self.pi[..];
+            let mut rows = Vec::with_capacity(n);
+            for i in 0..n {
+                let (row, tail) = rest.split_at_mut((start[i + 1] - start[i]) as usize);
+                rows.push((i as u32, row));
+                rest = tail;
+            }
+            rows.into_par_iter().with_min_len(1024).for_each(|(i, row)| row.fill(i));
+        }
         let mut count_j = vec![0u32; n + 1];
-        for &(i, j) in &self.scratch {
-            self.pi.push(i);
-            self.pj.push(j);
-            self.start[i as usize + 1] += 1;
+        for &j in &self.pj {
             count_j[j as usize + 1] += 1;
         }
         let id = &p.id;
         self.hist = self
-            .scratch
+            .pi
             .par_iter()
-            .map(|&(i, j)| match &old {
+            .zip(self.pj.par_iter())
+            .map(|(&i, &j)| match &old {
                 Some(o) => o.pair(order[i as usize], order[j as usize]),
                 None => {
                     let (a, b) = (id[i as usize], id[j as usize]);
@@ -304,7 +288,6 @@ impl NeighbourList {
             })
             .collect();
         for i in 0..n {
-            self.start[i + 1] += self.start[i];
             count_j[i + 1] += count_j[i];
         }
         self.rev_start = count_j.clone();
@@ -350,6 +333,48 @@ impl NeighbourList {
     }
 }
 
+/// Merge the pairs `extra` (sorted, i < j, none of them in the rows) into
+/// the compressed rows `start`, `pj`, each row staying in increasing j.
+fn merge_rows(start: &mut [u32], pj: &mut Vec<u32>, extra: &[(u32, u32)]) {
+    let n = start.len() - 1;
+    let mut merged = Vec::with_capacity(pj.len() + extra.len());
+    let mut e = 0;
+    let mut row_start = 0u32;
+    for i in 0..n {
+        let row = &pj[start[i] as usize..start[i + 1] as usize];
+        let e0 = e;
+        while e < extra.len() && extra[e].0 as usize == i {
+            e += 1;
+        }
+        let (mut a, mut b) = (row.iter().peekable(), extra[e0..e].iter().map(|&(_, j)| j).peekable());
+        loop {
+            match (a.peek(), b.peek()) {
+                (Some(&&x), Some(&y)) => {
+                    if x < y {
+                        merged.push(x);
+                        a.next();
+                    } else {
+                        merged.push(y);
+                        b.next();
+                    }
+                }
+                (Some(&&x), None) => {
+                    merged.push(x);
+                    a.next();
+                }
+                (None, Some(&y)) => {
+                    merged.push(y);
+                    b.next();
+                }
+                (None, None) => break,
+            }
+        }
+        start[i] = row_start;
+        row_start = merged.len() as u32;
+    }
+    start[n] = row_start;
+    *pj = merged;
+}
 
 /// The lists of the previous build, indexed by the particle order of that
 /// build.
@@ -378,5 +403,20 @@ impl OldLists {
     /// History of old particle `a` with wall triangle `tri`.
     fn wall(&self, a: u32, tri: u32) -> History {
         self.walls[a as usize].iter().find(|w| w.tri == tri && w.hist.damping >= 0.0).map_or_else(History::default, |w| w.hist)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merged_rows_keep_increasing_partners() {
+        // Rows 0: [2, 5], 1: [], 2: [4], 3: []; extra (0, 1), (0, 7), (1, 3), (3, 4).
+        let mut start = vec![0, 2, 2, 3, 3];
+        let mut pj = vec![2, 5, 4];
+        merge_rows(&mut start, &mut pj, &[(0, 1), (0, 7), (1, 3), (3, 4)]);
+        assert_eq!(start, vec![0, 4, 5, 6, 7]);
+        assert_eq!(pj, vec![1, 2, 5, 7, 3, 4, 4]);
     }
 }
