@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 /// SplitMix64 generator; its whole state is one `u64`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SplitMix64 {
     state: u64,
 }

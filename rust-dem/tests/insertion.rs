@@ -74,3 +74,40 @@ fn solids_fraction_sets_the_rate_from_the_flow_through_the_patch() {
     assert!(((inj.state.injected as f64 + inj.backlog()) - due).abs() < 1e-6 * due, "{} + {} vs {due}", inj.state.injected, inj.backlog());
     assert!(inj.state.injected > 0);
 }
+
+/// Positions of the particles after one step of region injection, by id.
+fn injected_positions(w: &mut World) -> Vec<(u64, [f64; 3])> {
+    w.evolve(1e-4).unwrap();
+    let p = &w.particles;
+    let mut out: Vec<(u64, [f64; 3])> = (0..p.len()).map(|i| (p.id[i], [p.pos[i].x, p.pos[i].y, p.pos[i].z])).collect();
+    out.sort_by_key(|e| e.0);
+    out
+}
+
+/// A restart state written before any particle was injected (a start-up)
+/// takes the case's `injection/seed`: a changed seed gives other positions
+/// and the same seed the same ones. Written after the injection started, the
+/// state's own sequence continues whatever the case says (exact restarts).
+#[test]
+fn a_restart_before_the_injection_takes_the_case_seed() {
+    let inj = |seed: u64| format!("region ((0.5e-3 0.5e-3 0) (3.5e-3 3.5e-3 1.2e-3)); rate 1e5; velocity (0 0 0); seed {seed};");
+    let dir = std::env::temp_dir().join(format!("rdem-seed-restart-{}", std::process::id()));
+    let (before, after) = (dir.join("before"), dir.join("after"));
+    let mut w = world(&inj(1));
+    rust_dem::io::write_state(&w, &before).unwrap();
+    let seed1 = injected_positions(&mut w);
+    assert!(seed1.len() > 3, "{} placed", seed1.len());
+    rust_dem::io::write_state(&w, &after).unwrap();
+    let seed1_next = injected_positions(&mut w);
+
+    for (seed, same) in [(1, true), (2, false)] {
+        let mut r = world(&inj(seed));
+        rust_dem::io::read_state(&mut r, &before).unwrap();
+        let got = injected_positions(&mut r);
+        assert_eq!(got == seed1, same, "restart from the start-up with seed {seed}");
+        let mut r = world(&inj(seed));
+        rust_dem::io::read_state(&mut r, &after).unwrap();
+        assert_eq!(injected_positions(&mut r), seed1_next, "restart after the injection started, case seed {seed}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

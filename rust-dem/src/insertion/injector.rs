@@ -21,6 +21,10 @@ pub struct InjectorState {
     pub injected: u64,
     /// Insertions deferred to a later step for lack of room.
     pub deferred: u64,
+    /// The seed the generator started from (absent in states written
+    /// before it was kept).
+    #[serde(default)]
+    pub seed: Option<u64>,
 }
 
 /// Injector for one patch (planar, axis-aligned or not).
@@ -58,7 +62,7 @@ impl Injector {
                 inward: Vec3::zeros(),
                 axes: [(Vec3::x(), half.x), (Vec3::y(), half.y)],
                 depth: half.z,
-                state: InjectorState { owed: 0.0, rng: SplitMix64::new(props.seed), injected: 0, deferred: 0 },
+                state: InjectorState { owed: 0.0, rng: SplitMix64::new(props.seed), injected: 0, deferred: 0, seed: Some(props.seed) },
                 warned: false,
             });
         }
@@ -99,9 +103,35 @@ impl Injector {
             inward,
             axes,
             depth: 0.0,
-            state: InjectorState { owed: 0.0, rng: SplitMix64::new(props.seed), injected: 0, deferred: 0 },
+            state: InjectorState { owed: 0.0, rng: SplitMix64::new(props.seed), injected: 0, deferred: 0, seed: Some(props.seed) },
             warned: false,
         })
+    }
+
+    /// Take the generator state of a restart. Before anything was injected
+    /// (a restart from the start-up) the case's `seed` holds, so that a
+    /// changed seed gives another realisation; after that the saved
+    /// sequence continues (the restart stays exact), with a warning when the
+    /// case names another seed. `source` names the settings file.
+    pub fn restore(&mut self, saved: InjectorState, source: &str) {
+        let seed = self.props.seed;
+        if saved.injected == 0 && saved.deferred == 0 {
+            if saved.seed.is_some_and(|s| s != seed) || (saved.seed.is_none() && saved.rng != SplitMix64::new(seed)) {
+                crate::diagnostics::messages::info(&format!(
+                    "{source}: injection/seed {seed}: no particle was injected before this restart, so the injection starts from this seed"
+                ));
+            }
+            self.state = InjectorState { rng: SplitMix64::new(seed), seed: Some(seed), ..saved };
+            return;
+        }
+        if let Some(s) = saved.seed.filter(|&s| s != seed) {
+            crate::diagnostics::messages::warning(&format!(
+                "{source}: injection/seed is {seed}, but the injection of the restart state started from seed {s} and has placed {} particles: \
+                 it continues seed {s}'s sequence (a new seed takes effect from a state before the injection started)",
+                saved.injected
+            ));
+        }
+        self.state = saved;
     }
 
     /// Fluid flow rate into the domain through the patch [m^3/s], from the

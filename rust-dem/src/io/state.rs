@@ -106,7 +106,7 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
     world.stats = s.stats;
     world.monitor_state = s.monitor;
     match (world.injector.as_mut(), s.injector) {
-        (Some(inj), Some(st)) => inj.state = st,
+        (Some(inj), Some(st)) => inj.restore(st, &world.settings.source.display().to_string()),
         (Some(_), None) => {}
         (None, _) => {}
     }
