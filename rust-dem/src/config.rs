@@ -342,7 +342,8 @@ pub struct Settings {
     /// distance plus this, rebuilt when a particle has moved half of it.
     pub skin: f64,
     /// Fast particles get skins of their own (`neighbourList { adaptiveSkin
-    /// on; }`, off by default): broad_phase/skin.rs.
+    /// on; }`, the default; `off`: every particle has the shared skin):
+    /// broad_phase/skin.rs.
     pub adaptive_skin: bool,
     /// Plug monitor (mean velocity, deposits, blockage time), if set.
     pub monitor: Option<MonitorProps>,
@@ -568,7 +569,7 @@ impl Settings {
             fluid_viscosity: t.fluid_viscosity.unwrap_or(1e-3),
             initial_particles: t.initial_particles.map(PathBuf::from),
             skin: t.neighbour_list.as_ref().and_then(|n| n.skin).map_or(0.5 * p_diameter, raw::Ranged::get),
-            adaptive_skin: t.neighbour_list.as_ref().and_then(|n| n.adaptive_skin).unwrap_or(false),
+            adaptive_skin: t.neighbour_list.as_ref().and_then(|n| n.adaptive_skin).unwrap_or(true),
             monitor: t.monitor.map(|m| monitor_props(m, &sub(top, "monitor"))).transpose()?,
         };
         settings.check_cohesion_overlap()?;

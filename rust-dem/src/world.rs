@@ -482,7 +482,7 @@ impl World {
         // After a restart the first build restores the lists of the run that
         // wrote the state; that run may have rebuilt them right here.
         while self.contacts.needs_rebuild(&self.particles.pos, &geo.per) {
-            let skins = self.settings.adaptive_skin.then(|| particle_skins(&self.particles.vel, skin));
+            let skins = self.settings.adaptive_skin.then(|| particle_skins(&self.particles.vel, skin, self.dem_dt));
             if !self.contacts.rebuild(&mut self.particles, &geo.walls, skin, skins.as_deref(), &geo.per) {
                 break;
             }

@@ -85,7 +85,7 @@ fn list_is_complete(w: &World) -> Result<(), String> {
 /// the shared skin would ask: a 2 m/s particle crosses half the 0.2 mm skin
 /// in 0.1 mm / (2 m/s h), about 2.4 steps at the default step h = 20 % of
 /// the Rayleigh time (21 us), i.e. about 170 rebuilds in 400 steps. With a
-/// skin of its own (the shared one times its speed over the 95 % quantile
+/// skin of its own (the shared one times its speed over the 90 % quantile
 /// of the speeds, capped at 8 shared skins: 1.6 mm) it rebuilds about every
 /// 19 steps; the slow particles every 90 or more. The bound asserted is a
 /// third of the shared-skin count, which collisions that speed particles up

@@ -92,7 +92,7 @@ fn injected_positions(w: &mut World) -> Vec<(u64, [f64; 3])> {
 fn a_restart_before_the_injection_takes_the_case_seed() {
     let inj = |seed: u64| format!("region ((0.5e-3 0.5e-3 0) (3.5e-3 3.5e-3 1.2e-3)); rate 1e5; velocity (0 0 0); seed {seed};");
     let dir = std::env::temp_dir().join(format!("rdem-seed-restart-{}", std::process::id()));
-    let (before, after) = (dir.join("before"), dir.join("after"));
+    let (before, after) = (dir.join("before/dem"), dir.join("after/dem"));
     let mut w = world(&inj(1));
     rust_dem::io::write_state(&w, &before).unwrap();
     let seed1 = injected_positions(&mut w);

@@ -110,10 +110,15 @@ fn results_do_not_depend_on_the_thread_count() {
 /// neighbour-list build positions are part of the state).
 #[test]
 fn restart_continues_bit_for_bit() {
-    restart_equality(settling_dict, "shared_skin");
+    restart_equality(shared_dict, "shared_skin");
 }
 
-/// Test 5c: the same restart with per-particle skins (`adaptiveSkin on`):
+fn shared_dict(threads: usize) -> String {
+    settling_dict(threads) + " neighbourList { adaptiveSkin off; }"
+}
+
+/// Test 5c: the same restart with per-particle skins (`adaptiveSkin on`,
+/// the default; test 5 has them off):
 /// the skins of the list are part of the state, and here the run that wrote
 /// the state rebuilds its list at the first force evaluation after the
 /// write, which the restarted run must do too (it did not before the
@@ -130,8 +135,11 @@ fn adaptive_dict(threads: usize) -> String {
 /// Runs the restart of test 5 with the settings `dict` (given the thread
 /// count) and checks the restarted world against the one that went on.
 fn restart_equality(dict: fn(usize) -> String, tag: &str) {
-    let dir = std::env::temp_dir().join(format!("rust_dem_{tag}_restart_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    // The state in <time>/dem, as a case has it: the cloud written beside it
+    // (<time>/lagrangian, <time>/uniform) stays in this test's own folder.
+    let base = std::env::temp_dir().join(format!("rust_dem_{tag}_restart_{}", std::process::id()));
+    let dir = base.join("dem");
+    let _ = std::fs::remove_dir_all(&base);
     let mut w = world(&dict(2), Vec3::new(0.0, -9.81, 0.0), settling_mesh());
     fill_settling(&mut w, 42);
     for _ in 0..15 {
@@ -148,7 +156,7 @@ fn restart_equality(dict: fn(usize) -> String, tag: &str) {
     for _ in 0..15 {
         w2.evolve(0.5e-3).unwrap();
     }
-    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&base);
     println!("test 5 ({tag}): contacts at the write {contacts_at_write}, at the end {}", w.stats.contacts);
     assert!(contacts_at_write > 50, "no contact histories to carry over");
     assert_eq!(w.time.to_bits(), w2.time.to_bits());
@@ -176,8 +184,9 @@ fn restart_equality(dict: fn(usize) -> String, tag: &str) {
 /// panicked (index out of bounds).
 #[test]
 fn state_without_damping_sums_reads_and_runs_on() {
-    let dir = std::env::temp_dir().join(format!("rust_dem_old_state_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let base = std::env::temp_dir().join(format!("rust_dem_old_state_{}", std::process::id()));
+    let dir = base.join("dem");
+    let _ = std::fs::remove_dir_all(&base);
     let mut w = settling_world(1);
     for _ in 0..4 {
         w.evolve(0.5e-3).unwrap();
@@ -191,7 +200,7 @@ fn state_without_damping_sums_reads_and_runs_on() {
 
     let mut w2 = world(&settling_dict(1), Vec3::new(0.0, -9.81, 0.0), settling_mesh());
     rust_dem::io::read_state(&mut w2, &dir).unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&base);
     let n = w2.particles.len();
     assert_eq!(w2.particles.damping.len(), n);
     let top = w2.particles.pos.iter().map(|x| x.y).fold(f64::MIN, f64::max);

@@ -16,19 +16,31 @@ use crate::Vec3;
 /// own; the others share the skin, which then sets how often the list is
 /// rebuilt (a flow that carries most particles fast is left as it was: a
 /// longer skin for most of them would cost more in pairs than it saves).
-pub const SHARED_QUANTILE: f64 = 0.95;
+/// In the bench/coupled state (a jet of about 15 % of the particles at
+/// 2-3 m/s) the 95 % quantile was itself a jet speed, so jet particles kept
+/// about the shared skin and rebuilt the list every 2.7 steps; with 0.9 it
+/// was every 4 steps and the DEM 30 % cheaper (0.5-0.8 were no better:
+/// more particles take the wider search of a fast one).
+pub const SHARED_QUANTILE: f64 = 0.9;
 
 /// The longest skin, in shared skins: a faster particle rebuilds the list
 /// sooner, as every particle did before (its candidate search grows with the
 /// square of its skin in a slab).
 pub const MAX_RATIO: f64 = 8.0;
 
-/// The skin of each particle [m] for velocities `vel` [m/s] and shared skin
-/// `skin` [m]: a particle faster than the speed v_q of the SHARED_QUANTILE
-/// gets `skin` |v| / v_q (at most MAX_RATIO `skin`), so that it crosses half
-/// its skin no sooner than a particle at v_q crosses half the shared one;
-/// every other particle gets `skin`.
-pub fn particle_skins(vel: &[Vec3], skin: f64) -> Vec<f64> {
+/// Steps a particle at the reference speed takes to cross half the shared
+/// skin: particles slower than that keep the shared skin whatever the
+/// quantile (in a settled bed, where rebuilds are rare anyway, nobody takes
+/// a wider skin and its extra pairs).
+pub const MIN_STEPS: f64 = 10.0;
+
+/// The skin of each particle [m] for velocities `vel` [m/s], shared skin
+/// `skin` [m] and DEM step `h` [s]: with the reference speed v_r the larger
+/// of the speed v_q of the SHARED_QUANTILE and skin / (2 MIN_STEPS h), a
+/// particle faster than v_r gets `skin` |v| / v_r (at most MAX_RATIO
+/// `skin`), so that it crosses half its skin no sooner than a particle at
+/// v_r crosses half the shared one; every other particle gets `skin`.
+pub fn particle_skins(vel: &[Vec3], skin: f64, h: f64) -> Vec<f64> {
     let speed: Vec<f64> = vel.iter().map(|v| v.norm()).collect();
     if speed.is_empty() {
         return Vec::new();
@@ -36,7 +48,7 @@ pub fn particle_skins(vel: &[Vec3], skin: f64) -> Vec<f64> {
     let mut sorted = speed.clone();
     let k = ((speed.len() - 1) as f64 * SHARED_QUANTILE) as usize;
     let (_, v_q, _) = sorted.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
-    let v_q = *v_q;
+    let v_r = v_q.max(skin / (2.0 * MIN_STEPS * h));
     let cap = MAX_RATIO * skin;
-    speed.iter().map(|&v| if v > v_q && v_q > 0.0 { (skin * (v / v_q)).min(cap) } else if v > 0.0 && v_q == 0.0 { cap } else { skin }).collect()
+    speed.iter().map(|&v| if v > v_r { (skin * (v / v_r)).min(cap) } else { skin }).collect()
 }
