@@ -555,6 +555,13 @@ impl Settings {
         if threads < 0 {
             return Err(input(top.place_of("threads"), &format!("'threads {threads}' must be 0 (automatic) or positive")));
         }
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as i64;
+        if threads > MAX_THREADS_PER_CORE * cores {
+            return Err(input(
+                top.place_of("threads"),
+                &format!("'threads {threads}' is more than {MAX_THREADS_PER_CORE} per core of this machine ({cores} cores); 0 uses one per core"),
+            ));
+        }
         let settings = Settings {
             source: PathBuf::from(top.file()),
             particles,
@@ -654,6 +661,10 @@ impl Settings {
     }
 }
 
+
+/// Most DEM threads per core of the machine (more only slows a run down,
+/// and a typo such as 1e12 would never start).
+const MAX_THREADS_PER_CORE: i64 = 8;
 
 /// Read the gravitational acceleration from `constant/g` of an OpenFOAM case.
 pub fn read_gravity(case_dir: &Path) -> Result<Vec3> {
@@ -817,7 +828,7 @@ mod tests {
         let s = Settings::from_json(&json("[0.8]")).unwrap();
         assert_eq!((s.contact.restitution, s.particles.diameter, s.source.to_str()), (0.8, 4e-4, Some("P")));
         let m = Settings::from_json(&json("[1.5]")).unwrap_err().to_string();
-        assert_eq!(m, "P line 7, dictionary 'contact': 'restitution 1.5' is outside the allowed range (0, 1]");
+        assert_eq!(m, "P line 7, dictionary 'contact': 'restitution 1.5' is outside the allowed range [1e-6, 1]");
         assert!(Settings::from_json("{").unwrap_err().to_string().contains("JSON"));
     }
 

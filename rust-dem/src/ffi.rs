@@ -235,6 +235,9 @@ fn status_of(e: &DemError) -> RdemStatus {
 
 /// Run `f`, turning errors and panics into a status and a message.
 fn guard(f: impl FnOnce() -> Result<(), DemError>) -> RdemStatus {
+    // The host's floating-point traps (OpenFOAM's FOAM_SIGFPE) off while
+    // the library computes and formats its messages (fp_env.rs).
+    let _fp = crate::fp_env::Masked::new();
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(Ok(())) => {
             set_error("");
@@ -392,6 +395,7 @@ pub unsafe extern "C" fn rdem_world_create_from_settings(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn rdem_world_destroy(world: *mut RdemWorld) {
     if !world.is_null() {
+        let _fp = crate::fp_env::Masked::new();
         let _ = catch_unwind(AssertUnwindSafe(|| {
             // SAFETY: created by Box::into_raw in rdem_world_create, released once.
             let w = unsafe { Box::from_raw(world) };

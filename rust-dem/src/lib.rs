@@ -37,6 +37,7 @@ pub mod config;
 pub mod coupled_run;
 pub mod error;
 pub mod ffi;
+pub mod fp_env;
 pub mod io;
 pub mod monitor;
 pub mod rng;

@@ -34,6 +34,11 @@ pub use crate::diagnostics::{StageTimers, Stats};
 /// Below this many particles a step runs on one thread.
 const SMALL_SCENE: usize = 2000;
 
+/// Most DEM sub-steps one call of `evolve` may take: a CFD step this much
+/// longer than the DEM step is a mistake (a deltaT in the wrong unit, a
+/// stiffness far too high), and would otherwise run for days without a word.
+pub const MAX_SUBSTEPS: f64 = 1e6;
+
 /// The world's threads: a pool of the configured size and a one-thread
 /// pool for small scenes, where waking more threads costs more than it saves.
 struct Pools {
@@ -45,13 +50,17 @@ impl Pools {
     /// `threads` DEM threads (0: rayon's default, from RAYON_NUM_THREADS or
     /// the cores).
     fn new(threads: usize) -> Result<Pools> {
+        // The worker threads never trap floating-point exceptions, whatever
+        // the thread that created them did (fp_env.rs).
         let large = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
+            .start_handler(|_| crate::fp_env::mask_this_thread())
             .thread_name(|k| format!("rust-dem-{k}"))
             .build()
             .map_err(|e| DemError::Input(format!("cannot start {threads} DEM threads: {e}")))?;
         let small = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
+            .start_handler(|_| crate::fp_env::mask_this_thread())
             .thread_name(|_| "rust-dem-s".into())
             .build()
             .map_err(|e| DemError::Input(format!("cannot start a DEM thread: {e}")))?;
@@ -351,7 +360,16 @@ impl World {
         if !(dt > 0.0 && dt.is_finite()) {
             return Err(DemError::Input(format!("CFD time step {dt} must be positive")));
         }
-        let n_sub = ((dt / self.dem_dt) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+        let ratio = (dt / self.dem_dt) * (1.0 - 1e-12);
+        if ratio > MAX_SUBSTEPS {
+            return Err(DemError::Input(format!(
+                "a CFD step of {dt:e} s needs {ratio:.3e} DEM sub-steps of {:e} s, more than the {MAX_SUBSTEPS:e} one step may take: \
+                 reduce the CFD step (deltaT in system/controlDict), or the contact stiffness (youngsModulus in {}), which sets the DEM step",
+                self.dem_dt,
+                self.settings.source.display()
+            )));
+        }
+        let n_sub = ratio.ceil().max(1.0) as usize;
         let h = dt / n_sub as f64;
         self.coupling.sums.reset(geo.mesh.n_cells());
         self.stats.max_overlap_ratio = 0.0;

@@ -99,3 +99,31 @@ fn non_finite_values_are_refused_or_reported() {
     }
 }
 
+
+// ------------------------------------------------------------------ test 8b
+
+/// Test 8b: bounds instead of hangs. A CFD step that would take more than
+/// MAX_SUBSTEPS DEM sub-steps (deltaT 1e3 s against the ice's 21 us step: 4.7e7
+/// of them, days of work) is refused at once, naming the step, the count and
+/// what sets the DEM step; the world is unchanged and a normal step still
+/// runs. `threads 1e12` is refused with the machine's core count instead of
+/// trying to start them.
+#[test]
+fn a_huge_cfd_step_or_thread_count_is_refused_not_run() {
+    let mut w = world(&dict(0.8, 0.1, "", ""), Vec3::new(0.0, -9.81, 0.0), settling_mesh());
+    let id = w.add_particle(Vec3::new(1e-3, 1e-3, 0.6e-3), Vec3::zeros()).unwrap();
+    let clock = std::time::Instant::now();
+    let err = w.evolve(1e3).expect_err("a 1e3 s CFD step was accepted");
+    let msg = err.to_string();
+    println!("test 8b: {msg}");
+    assert!(clock.elapsed().as_secs_f64() < 5.0, "refusing took {:?}", clock.elapsed());
+    assert!(msg.contains("1e3 s") && msg.contains("sub-steps") && msg.contains("deltaT") && msg.contains("youngsModulus"), "{msg}");
+    assert_eq!(w.time, 0.0);
+    w.evolve(1e-4).unwrap();
+    assert!(w.particles.pos[idx(&w, id)].y < 1e-3, "the particle did not fall in a normal step");
+
+    let e = Settings::parse(&format!("{} threads 1e12;", dict(0.8, 0.1, "", "")), "test/demProperties").expect_err("threads 1e12 accepted");
+    let m = e.to_string();
+    println!("test 8b: {m}");
+    assert!(m.contains("threads") && m.contains("cores"), "{m}");
+}

@@ -5,10 +5,13 @@
  * Usage: drive_abi [scratch-dir]
  * The case goes into a new directory under scratch-dir (default $TMPDIR or
  * /tmp), removed on success and kept on failure. Prints "ok: ..." for each
- * passed check; on the first failed one prints "FAIL: ..." and exits 1. */
+ * passed check; on the first failed one prints "FAIL: ..." and exits 1.
+ * It runs with floating-point traps on, as OpenFOAM does (FOAM_SIGFPE): the
+ * library must give its own messages, never a SIGFPE. */
 
-#define _XOPEN_SOURCE 700 /* mkdtemp, nftw */
+#define _GNU_SOURCE /* mkdtemp, nftw, feenableexcept */
 
+#include <fenv.h>
 #include <float.h>
 #include <ftw.h>
 #include <math.h>
@@ -349,6 +352,8 @@ int main(int argc, char **argv) {
     snprintf(g_scratch, sizeof g_scratch, "%s/drive_abi.XXXXXX", base && *base ? base : "/tmp");
     if (!mkdtemp(g_scratch)) { printf("FAIL: cannot create a directory from %s\n", g_scratch); return 1; }
     g_note_scratch = argc <= 1; /* run.sh passes its own temporary directory and removes it */
+    /* The traps OpenFOAM sets (sigFpe): invalid operation, division by zero, overflow. */
+    feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
 
     /* 1. The loaded library speaks the ABI this program was compiled against. */
     check(rdem_abi_version() == RDEM_ABI_VERSION, "rdem_abi_version() = %u = RDEM_ABI_VERSION %d",
@@ -484,7 +489,7 @@ int main(int argc, char **argv) {
         expect_status(rdem_world_create_from_settings(cas, json, g, &wj), RdemInvalidInput,
                       "JSON settings with restitution 1.5");
         check(wj == NULL && strstr(rdem_last_error(), "C/demProperties line 9") &&
-                  strstr(rdem_last_error(), "restitution 1.5") && strstr(rdem_last_error(), "(0, 1]"),
+                  strstr(rdem_last_error(), "restitution 1.5") && strstr(rdem_last_error(), "[1e-6, 1]"),
               "restitution 1.5 is named with its file, line and range (\"%s\")", rdem_last_error());
         expect_status(rdem_world_create_from_settings(cas, NULL, g, &wj), RdemNullPointer, "null settings_json");
         expect_status(rdem_world_create_from_settings(cas, json, NULL, &wj), RdemNullPointer, "null gravity");
@@ -533,6 +538,48 @@ int main(int argc, char **argv) {
     expect_ok(rdem_set_log_callback(NULL, NULL), "rdem_set_log_callback(NULL): back to standard error");
     rdem_world_destroy(w4);
     check(seen.notes == 1, "after the callback is reset nothing more reaches it (%d notes)", seen.notes);
+
+    /* 7b. Floating-point traps are on (as in OpenFOAM): settings and particle
+     * files whose numbers overflow or are not finite end in the library's own
+     * message, not in SIGFPE (the trap fired in the DEM's threads or while
+     * the message was formatted), and the host's traps are back afterwards. */
+    {
+        struct { const char *name, *particles, *file, *words; } faults[] = {
+            { "density 1e300", "diameter 4e-4; density 1e300; youngsModulus 1e5; poissonsRatio 0.36;", NULL, "density" },
+            { "youngsModulus 1e300", "diameter 4e-4; density 916; youngsModulus 1e300; poissonsRatio 0.36;", NULL, "youngsModulus" },
+            { "nan in the particle file", NULL, "0.005 0.0025 0.0006\nnan 0.0025 0.0006\n", "line 2" },
+            { "coincident particles", NULL, "0.005 0.0025 0.0006\n0.005 0.0025 0.0006\n", "lines 1 and 2" },
+        };
+        for (size_t k = 0; k < sizeof faults / sizeof faults[0]; ++k) {
+            char fc[4300], fp[4400], text[2048];
+            snprintf(fc, sizeof fc, "%s/fault%zu", g_scratch, k);
+            make_case(fc, "density");
+            snprintf(fp, sizeof fp, "%s/constant/demProperties", fc);
+            snprintf(text, sizeof text,
+                     "FoamFile { version 2.0; format ascii; class dictionary; location \"constant\"; object demProperties; }\n"
+                     "particles { %s }\ncontact { restitution 0.8; friction 0.1; }\nperiodic (z);\n"
+                     "coupling { forces (drag pressureGradient); outletPatches (xmax); alphaMin 0.3; }\n%s",
+                     faults[k].particles ? faults[k].particles
+                                         : "diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36;",
+                     faults[k].file ? "initialParticles \"constant/particles\";\n" : "");
+            write_file(fp, text);
+            if (faults[k].file) {
+                snprintf(fp, sizeof fp, "%s/constant/particles", fc);
+                write_file(fp, faults[k].file);
+            }
+            RdemWorld *wf = NULL;
+            RdemStatus sf = rdem_world_create(fc, &wf);
+            if (sf == RdemOk) sf = rdem_world_set_mesh(wf, &rm, mesh.patches, 6);
+            if (sf == RdemOk) sf = rdem_world_evolve(wf, &fluid, DT);
+            check(sf != RdemOk && strstr(rdem_last_error(), faults[k].words) != NULL,
+                  "traps on, %s: the library's message naming '%s', no SIGFPE (%s: \"%s\")", faults[k].name,
+                  faults[k].words, status_name(sf), rdem_last_error());
+            rdem_world_destroy(wf);
+            int traps = fegetexcept();
+            check((traps & (FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW)) == (FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW),
+                  "traps on, %s: the host's traps are restored after the call (0x%x)", faults[k].name, traps);
+        }
+    }
 
     /* 8. Release everything; remove the scratch directory. */
     rdem_world_destroy(w2);

@@ -99,7 +99,7 @@ expect_failure "unknown model lists the valid ones" \
     "cohesionModel" "jkr" "none, constant"
 expect_failure "impossible value is refused with its name" \
     "set_entry contact.restitution 1.5" \
-    "restitution" "(0, 1]"
+    "restitution" "[1e-6, 1]"
 expect_failure "injection patch missing from the mesh is named with the mesh's patches" \
     "set_entry injection.patch inlett" \
     "inlett" "inlet, outlet, walls, frontAndBack"

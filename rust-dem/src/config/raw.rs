@@ -57,22 +57,28 @@ bounds! {
     Positive: |v| v > 0.0, "must be positive";
     /// Poisson's ratio, (-1, 0.5).
     Poisson: |v| v > -1.0 && v < 0.5, "is outside the allowed range (-1, 0.5)";
-    /// A restitution or fraction, (0, 1] (at least 1e-6).
-    Unit: |v| (1e-6..=1.0).contains(&v), "is outside the allowed range (0, 1]";
+    /// A restitution or fraction, [1e-6, 1].
+    Unit: |v| (1e-6..=1.0).contains(&v), "is outside the allowed range [1e-6, 1]";
     /// [0, 1].
     ClosedUnit: |v| (0.0..=1.0).contains(&v), "is outside the allowed range [0, 1]";
     /// [0, inf) and finite.
     NonNegative: |v| (0.0..=f64::MAX).contains(&v), "is outside the allowed range [0, inf)";
-    /// x_c / x_0 of lubrication, (0, 1] (at least 1e-12).
-    Roughness: |v| (1e-12..=1.0).contains(&v), "is outside the allowed range (0, 1]";
+    /// x_c / x_0 of lubrication, [1e-12, 1].
+    Roughness: |v| (1e-12..=1.0).contains(&v), "is outside the allowed range [1e-12, 1]";
     /// Solids volume fraction of an inflow, [0, 0.6].
     SolidsFraction: |v| (0.0..=0.6).contains(&v), "is outside the allowed range [0, 0.6]";
     /// Lower bound of the void fraction, [0.01, 1].
     AlphaMin: |v| (0.01..=1.0).contains(&v), "is outside the allowed range [0.01, 1]";
     /// Fraction of the reference velocity that means blocked, (0, 1).
-    BlockedFraction: |v| (1e-6..=0.999).contains(&v), "is outside the allowed range (0, 1)";
-    /// Relaxation of the inlet calibration, (0, 1] (at least 1e-3).
-    Relaxation: |v| (1e-3..=1.0).contains(&v), "is outside the allowed range (0, 1]";
+    BlockedFraction: |v| (1e-6..=0.999).contains(&v), "is outside the allowed range [1e-6, 0.999]";
+    /// Relaxation of the inlet calibration, [1e-3, 1].
+    Relaxation: |v| (1e-3..=1.0).contains(&v), "is outside the allowed range [0.001, 1]";
+    /// A particle diameter [m], [1e-9, 1].
+    Diameter: |v| (1e-9..=1.0).contains(&v), "is outside the allowed range [1e-9, 1] m";
+    /// A solid's density [kg/m3], (0, 1e5] (osmium, the densest, has 22,590).
+    Density: |v| v > 0.0 && v <= 1e5, "is outside the allowed range (0, 1e5] kg/m3 (the densest solid, osmium, has 22,590)";
+    /// A Young's modulus [Pa], (0, 1e13] (diamond has about 1.1e12).
+    Modulus: |v| v > 0.0 && v <= 1e13, "is outside the allowed range (0, 1e13] Pa (diamond has about 1.1e12)";
 }
 
 /// The top level of demProperties.
@@ -101,9 +107,9 @@ pub struct Top {
 #[derive(Debug, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub struct Particles {
-    pub diameter: Ranged<Positive>,
-    pub density: Ranged<Positive>,
-    pub youngs_modulus: Ranged<Positive>,
+    pub diameter: Ranged<Diameter>,
+    pub density: Ranged<Density>,
+    pub youngs_modulus: Ranged<Modulus>,
     pub poissons_ratio: Ranged<Poisson>,
 }
 
@@ -112,7 +118,7 @@ pub struct Particles {
 pub struct Walls {
     pub patches: Option<Vec<String>>,
     pub stl: Option<Vec<String>>,
-    pub youngs_modulus: Option<Ranged<Positive>>,
+    pub youngs_modulus: Option<Ranged<Modulus>>,
     pub poissons_ratio: Option<Ranged<Poisson>>,
 }
 
