@@ -264,6 +264,63 @@ Foam::fileName Foam::demCoupling::demDir(const word& timeName) const
 }
 
 
+void Foam::demCoupling::refuseMissingState(const fileName& restartDir) const
+{
+    // A time a coupled run wrote has dem/state.json; without it (a write
+    // killed half-way, a file deleted) the DEM would start empty and every
+    // particle of the run would be lost without a word.
+    const fileName timeDir = restartDir.path();
+    auto written = [](const fileName& dir)
+    {
+        return exists(dir/"dem") || isDir(dir/"lagrangian");
+    };
+    if (!written(timeDir) || properties_.getOrDefault<Switch>("startEmpty", false))
+    {
+        return;
+    }
+    std::string evidence;
+    if (exists(restartDir))
+    {
+        evidence = "the folder " + restartDir + " (without a state.json file)";
+    }
+    if (isDir(timeDir/"lagrangian"))
+    {
+        evidence +=
+            (evidence.empty() ? "" : " and ")
+          + std::string("the particle cloud in ") + timeDir/"lagrangian";
+    }
+    // The latest earlier time a run can start from: one with a complete DEM
+    // state, or one no coupled run wrote (the DEM starts as at the start).
+    std::string earlier = "none";
+    for (const instant& t : Time::findTimes(mesh_.time().path()))
+    {
+        const fileName dir = mesh_.time().path()/t.name();
+        if
+        (
+            t.value() < mesh_.time().value()
+         && (isFile(dir/"dem"/"state.json") || !written(dir))
+        )
+        {
+            earlier = "the latest is " + t.name();
+        }
+    }
+    FatalErrorInFunction
+        << "the start time " << mesh_.time().timeName().c_str()
+        << " has no DEM state: " << (restartDir/"state.json").c_str()
+        << " is missing, but " << evidence.c_str()
+        << (evidence.find(" and ") == std::string::npos ? " shows" : " show")
+        << " that particles were written at this time;"
+        << " starting the DEM empty would lose them." << nl
+        << "    Either restart from an earlier complete time ("
+        << earlier.c_str()
+        << ": set startFrom startTime and startTime in system/controlDict,"
+        << " or remove the incomplete time folder " << timeDir.c_str() << ")," << nl
+        << "    or, to start the DEM empty at this time on purpose, set"
+        << " 'startEmpty yes;' in " << properties_.objectPath().c_str() << "." << nl
+        << exit(FatalError);
+}
+
+
 // * * * * * * * * * * * * * * * * Constructors  * * * * * * * * * * * * * * //
 
 Foam::demCoupling::demCoupling(const fvMesh& mesh)
@@ -423,6 +480,10 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
     {
         Info<< "DEM: restarting from " << restartDir << endl;
         check(lib_.world_read(world_, restartDir.c_str()), "rdem_world_read");
+    }
+    else
+    {
+        refuseMissingState(restartDir);
     }
     check
     (

@@ -132,6 +132,10 @@ class demCoupling
         void fetchExchange(alphaUpdate update);
         fileName demDir(const word& timeName) const;
 
+        //- Stop when the start time has no DEM state but a coupled run
+        //  wrote particles there (unless demProperties says startEmpty)
+        void refuseMissingState(const fileName& restartDir) const;
+
 
 public:
 

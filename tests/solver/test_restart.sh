@@ -43,4 +43,53 @@ else
     not_ok "restarted run writes the identical void fraction field" \
         "$(cmp "$a/0.02/voidfraction" "$b/0.02/voidfraction" 2>&1 | head -2)"
 fi
+# A restart whose DEM state is missing (a write killed half-way, a file
+# deleted) is refused, naming the file, the latest complete time and
+# startEmpty, instead of starting the DEM empty and losing every particle;
+# with 'startEmpty yes;' it starts empty on purpose. A state that names a
+# particle twice is refused with that particle.
+for fault in "no state.json" "no dem folder" "state.json a folder"; do
+    c=$SCRATCH/missing.${fault// /_}
+    mkdir -p "$c"
+    cp -r "$a/0" "$a/0.01" "$a/constant" "$a/system" "$c"/
+    case $fault in
+        "no state.json") rm "$c/0.01/dem/state.json" ;;
+        "no dem folder") rm -r "$c/0.01/dem" ;;
+        "state.json a folder") rm "$c/0.01/dem/state.json"; mkdir "$c/0.01/dem/state.json" ;;
+    esac
+    foamDictionary -entry startFrom -set latestTime "$c/system/controlDict" >/dev/null
+    if run_in "$c" demPimpleFoam; then
+        not_ok "restart with $fault is refused" "the run went on: $(grep '^DEM: particles' "$c/log.demPimpleFoam" | head -1)"
+    elif grep -q "0.01/dem/state.json" "$c/log.demPimpleFoam" && grep -q "startEmpty" "$c/log.demPimpleFoam" &&
+         grep -q "the latest is 0" "$c/log.demPimpleFoam"; then
+        ok "restart with $fault is refused, naming the file, the earlier time and startEmpty"
+    else
+        not_ok "restart with $fault is refused, naming the file, the earlier time and startEmpty" \
+            "$(grep -v '^ *$' "$c/log.demPimpleFoam" | tail -8)"
+    fi
+done
+c=$SCRATCH/missing.no_state.json
+echo "startEmpty yes;" >> "$c/constant/demProperties"
+if run_in "$c" demPimpleFoam && grep -q "^DEM: particles" "$c/log.demPimpleFoam"; then
+    ok "with startEmpty yes the DEM starts empty at a time without a state"
+else
+    not_ok "with startEmpty yes the DEM starts empty at a time without a state" "$(tail -8 "$c/log.demPimpleFoam")"
+fi
+
+c=$SCRATCH/duplicate
+mkdir -p "$c"
+cp -r "$a/0" "$a/0.01" "$a/constant" "$a/system" "$c"/
+python3 - "$c/0.01/dem/state.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["particles"]["id"][1] = s["particles"]["id"][0]
+json.dump(s, open(sys.argv[1], "w"))
+PY
+dup=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['particles']['id'][0])" "$c/0.01/dem/state.json")
+foamDictionary -entry startFrom -set latestTime "$c/system/controlDict" >/dev/null
+if ! run_in "$c" demPimpleFoam && grep -q "particle id $dup appears twice" "$c/log.demPimpleFoam"; then
+    ok "a restart state with a repeated particle id is refused, naming it"
+else
+    not_ok "a restart state with a repeated particle id is refused, naming it" "$(grep -v '^ *$' "$c/log.demPimpleFoam" | tail -6)"
+fi
 finish

@@ -102,6 +102,10 @@ pub struct Top {
     pub neighbour_list: Option<NeighbourList>,
     pub initial_particles: Option<String>,
     pub monitor: Option<Monitor>,
+    /// Start the DEM empty at a time that has no DEM state although a
+    /// coupled run wrote it (read by the solver).
+    #[expect(dead_code, reason = "read by the solver")]
+    pub start_empty: Option<bool>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -96,6 +96,21 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
         // zero, and the damping limit acts from the next force evaluation.
         p.damping = vec![0.0; n];
     }
+    validate(&p, s.next_id, &path)?;
+    if let Some(mesh) = world.mesh() {
+        // Every particle inside this case's mesh (the saved cells are kept:
+        // a particle on a face keeps the cell the run had).
+        if let Some(i) = (0..n).find(|&i| p.cell[i] >= mesh.n_cells() || mesh.search(&p.pos[i]).is_none()) {
+            return Err(io_err(
+                &path,
+                format!(
+                    "particle {} at {:?} m is outside the mesh of this case (was the state written for another mesh?)",
+                    p.id[i],
+                    p.pos[i].as_slice()
+                ),
+            ));
+        }
+    }
     world.time = s.time;
     world.next_id = s.next_id;
     world.particles = p;
@@ -111,6 +126,33 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
         (None, _) => {}
     }
     world.refresh_void_fraction();
+    Ok(())
+}
+
+/// Checks of a state as it is read, each naming the particle that fails:
+/// ids unique and below the next id, finite positions, velocities and
+/// spins, positive finite radii and masses.
+fn validate(p: &Particles, next_id: u64, path: &Path) -> Result<()> {
+    let bad = |msg: String| Err(io_err(path, format!("not a valid DEM state: {msg}")));
+    let mut ids: Vec<u64> = p.id.clone();
+    ids.sort_unstable();
+    if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
+        return bad(format!("particle id {} appears twice", w[0]));
+    }
+    if let Some(&max) = ids.last() {
+        if max >= next_id {
+            return bad(format!("particle id {max} is not below next_id {next_id} (a new particle would take an id in use)"));
+        }
+    }
+    for i in 0..p.len() {
+        let finite = p.pos[i].iter().chain(p.vel[i].iter()).chain(p.omega[i].iter()).all(|v| v.is_finite());
+        if !finite {
+            return bad(format!("particle {} has a non-finite position, velocity or spin", p.id[i]));
+        }
+        if !(p.radius[i] > 0.0 && p.radius[i].is_finite() && p.mass[i] > 0.0 && p.mass[i].is_finite()) {
+            return bad(format!("particle {} has radius {} m and mass {} kg; both must be positive and finite", p.id[i], p.radius[i], p.mass[i]));
+        }
+    }
     Ok(())
 }
 
