@@ -451,6 +451,9 @@ fn injection_props(i: raw::Injection, d: &Dict) -> Result<InjectionProps> {
     if region.is_some() && i.solids_fraction.is_some() {
         return Err(input(d.place(), "'solidsFraction' needs a 'patch' (the flow rate through it); use 'rate' with a region"));
     }
+    if let Some(seed) = i.seed.filter(|&s| s < 0) {
+        return Err(input(d.place_of("seed"), &format!("'seed {seed}' must be 0 or positive")));
+    }
     let rate = match (i.rate, i.solids_fraction) {
         (Some(r), None) => InjectionRate::Fixed(r.get()),
         (None, Some(phi)) => InjectionRate::SolidsFraction(phi.get()),
@@ -467,7 +470,7 @@ fn injection_props(i: raw::Injection, d: &Dict) -> Result<InjectionProps> {
             raw::Velocity::MeanFlow => InjectionVelocity::MeanFlow,
             raw::Velocity::Fixed(v) => InjectionVelocity::Fixed(Vec3::from(v)),
         },
-        seed: i.seed.unwrap_or(1).unsigned_abs(),
+        seed: i.seed.unwrap_or(1) as u64,
     })
 }
 
@@ -573,7 +576,7 @@ impl Settings {
             coupling: coupling_props(t.coupling),
             output: OutputProps::from_raw(t.output, top)?,
             threads: threads as usize,
-            fluid_viscosity: t.fluid_viscosity.unwrap_or(1e-3),
+            fluid_viscosity: t.fluid_viscosity.map_or(1e-3, raw::Ranged::get),
             initial_particles: t.initial_particles.map(PathBuf::from),
             skin: t.neighbour_list.as_ref().and_then(|n| n.skin).map_or(0.5 * p_diameter, raw::Ranged::get),
             adaptive_skin: t.neighbour_list.as_ref().and_then(|n| n.adaptive_skin).unwrap_or(true),

@@ -97,6 +97,18 @@ expect_failure "missing keyword is named" \
 expect_failure "unknown model lists the valid ones" \
     "set_entry contact.cohesionModel jkr" \
     "cohesionModel" "jkr" "none, constant"
+expect_failure "a negative injection seed is refused, not made positive" \
+    "set_entry injection.seed -3" \
+    "seed -3" "0 or positive"
+expect_failure "a negative fluid viscosity is refused" \
+    "set_entry fluidViscosity -1e-3" \
+    "fluidViscosity" "must be positive"
+expect_failure "a density above any solid's is refused with the range" \
+    "set_entry particles.density 1e300" \
+    "density 1e300" "(0, 1e5]"
+expect_failure "threads far above the machine's cores is refused" \
+    "set_entry threads 1000000000000" \
+    "threads" "cores"
 expect_failure "impossible value is refused with its name" \
     "set_entry contact.restitution 1.5" \
     "restitution" "[1e-6, 1]"

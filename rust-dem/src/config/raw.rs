@@ -98,7 +98,7 @@ pub struct Top {
     pub coupling: Option<Coupling>,
     pub output: Option<Output>,
     pub threads: Option<i64>,
-    pub fluid_viscosity: Option<f64>,
+    pub fluid_viscosity: Option<Ranged<Positive>>,
     pub neighbour_list: Option<NeighbourList>,
     pub initial_particles: Option<String>,
     pub monitor: Option<Monitor>,

@@ -224,7 +224,7 @@ impl Dict {
         }
         if !stderr.trim().is_empty() {
             // OpenFOAM's warnings while reading
-            eprintln!("{}", stderr.trim_end());
+            crate::diagnostics::messages::warning(stderr.trim_end());
         }
         Self::from_json(&String::from_utf8_lossy(&out.stdout))
     }

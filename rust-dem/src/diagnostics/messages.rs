@@ -33,10 +33,15 @@ pub fn emit(level: Level, msg: &str) {
     let s = SINK.lock().unwrap_or_else(|e| e.into_inner());
     match s.as_ref() {
         Some(sink) => sink(level, msg),
-        None => match level {
-            Level::Info => eprintln!("rust-dem: {msg}"),
-            Level::Warning => eprintln!("rust-dem: warning: {msg}"),
-        },
+        // Never a panic when standard error cannot be written (a log on
+        // a full disk): the message is lost, the run goes on.
+        None => {
+            use std::io::Write as _;
+            let _ = match level {
+                Level::Info => writeln!(std::io::stderr(), "rust-dem: {msg}"),
+                Level::Warning => writeln!(std::io::stderr(), "rust-dem: warning: {msg}"),
+            };
+        }
     }
 }
 
