@@ -270,9 +270,13 @@ void Foam::demCoupling::refuseMissingState(const fileName& restartDir) const
     // killed half-way, a file deleted) the DEM would start empty and every
     // particle of the run would be lost without a word.
     const fileName timeDir = restartDir.path();
+    // A time demPimpleFoam wrote: its DEM output, or its fields (the
+    // solver writes them first; voidfraction beside uniform/time) without it.
     auto written = [](const fileName& dir)
     {
-        return exists(dir/"dem") || isDir(dir/"lagrangian");
+        return
+            exists(dir/"dem") || isDir(dir/"lagrangian")
+         || (isFile(dir/"uniform"/"time") && isFile(dir/"voidfraction"));
     };
     if (!written(timeDir) || properties_.getOrDefault<Switch>("startEmpty", false))
     {
@@ -288,6 +292,10 @@ void Foam::demCoupling::refuseMissingState(const fileName& restartDir) const
         evidence +=
             (evidence.empty() ? "" : " and ")
           + std::string("the particle cloud in ") + timeDir/"lagrangian";
+    }
+    if (evidence.empty())
+    {
+        evidence = "the fields demPimpleFoam wrote there (" + timeDir/"voidfraction" + ")";
     }
     // The latest earlier time a run can start from: one with a complete DEM
     // state, or one no coupled run wrote (the DEM starts as at the start).

@@ -108,8 +108,12 @@ int main(int argc, char *argv[])
         }
         else
         {
-            dem.write();
+            // The fields first, the DEM state last: a time folder with
+            // dem/state.json is complete (a run killed while writing leaves
+            // a folder without it, which a restart refuses and
+            // Allrun --restart skips).
             runTime.write();
+            dem.write();
         }
 
         runTime.printExecutionTime(Info);

@@ -92,4 +92,25 @@ if ! run_in "$c" demPimpleFoam && grep -q "particle id $dup appears twice" "$c/l
 else
     not_ok "a restart state with a repeated particle id is refused, naming it" "$(grep -v '^ *$' "$c/log.demPimpleFoam" | tail -6)"
 fi
+# A run killed while it wrote t = 0.02 (its fields there, its DEM state not
+# yet: the solver writes the state last) continues with Allrun --restart
+# (etc/plugRun) from 0.01, the latest complete time, the half-written 0.02
+# moved aside, and ends in the straight run's state.
+c=$SCRATCH/killed
+mkdir -p "$c"
+cp -r "$a/0" "$a/0.01" "$a/0.02" "$a/constant" "$a/system" "$c"/
+rm -r "$c/0.02/dem" "$c/0.02/lagrangian"
+if (cd "$c" && "$REPO/etc/plugRun" --restart --no-plots > log.allrun 2>&1) &&
+   [ -d "$c/0.02.incomplete" ] && grep -q "continuing from t = 0.01" "$c/log.allrun" &&
+   python3 - "$a/0.02/dem/state.json" "$c/0.02/dem/state.json" <<'PY'
+import json, sys
+s, r = (json.load(open(f))["particles"] for f in sys.argv[1:3])
+sys.exit(0 if s["id"] == r["id"] and s["pos"] == r["pos"] and s["vel"] == r["vel"] else 1)
+PY
+then
+    ok "Allrun --restart after a kill mid-write continues from the latest complete time to the straight run's state"
+else
+    not_ok "Allrun --restart after a kill mid-write continues from the latest complete time to the straight run's state" \
+        "$(tail -8 "$c/log.allrun")" "$(ls "$c")"
+fi
 finish

@@ -39,9 +39,10 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> DemError {
     DemError::Io(format!("{}: {e}", path.display()))
 }
 
-/// Write the state (and the VTK particles when switched on) into `dir`
-/// (normally `<case>/<time>/dem`). Written to a temporary name first, so that
-/// a crash while writing never leaves a half-written state behind.
+/// Write the state (and the VTK particles and the cloud when switched on)
+/// into `dir` (normally `<case>/<time>/dem`). The state comes last and is
+/// written to a temporary name first, so that a crash while writing never
+/// leaves a half-written state, and a state marks a complete time.
 pub fn write_state(world: &World, dir: &Path) -> Result<()> {
     fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
     let mut history: Vec<(u64, u64, History)> = world.contacts.active(&world.particles).into_iter().map(|(k, v)| (k.0, k.1, v)).collect();
@@ -63,17 +64,19 @@ pub fn write_state(world: &World, dir: &Path) -> Result<()> {
         stats: world.stats.clone(),
         monitor: world.monitor_state,
     };
-    let path = dir.join("state.json");
-    let tmp = dir.join("state.json.tmp");
-    let text = serde_json::to_string(&state).map_err(|e| io_err(&path, e))?;
-    fs::write(&tmp, text).map_err(|e| io_err(&tmp, e))?;
-    fs::rename(&tmp, &path).map_err(|e| io_err(&path, e))?;
+    // The outputs first and the state last, by a rename: a time with
+    // state.json has everything (the solver writes its fields before).
     if world.settings.output.vtk {
         write_vtk(&world.particles, &dir.join("particles.vtk"))?;
     }
     if let Some(name) = &world.settings.output.cloud {
         crate::io::cloud::write_cloud(&world.particles, crate::io::cloud::time_dir_of(dir), name)?;
     }
+    let path = dir.join("state.json");
+    let tmp = dir.join("state.json.tmp");
+    let text = serde_json::to_string(&state).map_err(|e| io_err(&path, e))?;
+    fs::write(&tmp, text).map_err(|e| io_err(&tmp, e))?;
+    fs::rename(&tmp, &path).map_err(|e| io_err(&path, e))?;
     Ok(())
 }
 
