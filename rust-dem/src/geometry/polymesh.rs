@@ -45,6 +45,16 @@ fn skip(b: &[u8], mut i: usize) -> usize {
 
 /// Read the list size N and the position just after the opening '('.
 fn list_start(b: &[u8], i: usize, path: &Path) -> Result<(usize, usize)> {
+    match list_head(b, i, path)? {
+        (n, i, b'(') => Ok((n, i)),
+        _ => Err(err(path, "expected '(' after the list size")),
+    }
+}
+
+/// The list size N, the position after the bracket that follows it, and
+/// that bracket: '(' for a list of N values, '{' for the uniform form
+/// `N{value}` that OpenFOAM writes when all values are equal.
+fn list_head(b: &[u8], i: usize, path: &Path) -> Result<(usize, usize, u8)> {
     let i = skip(b, i);
     let s = i;
     let mut i = i;
@@ -53,10 +63,10 @@ fn list_start(b: &[u8], i: usize, path: &Path) -> Result<(usize, usize)> {
     }
     let n: usize = std::str::from_utf8(&b[s..i]).ok().and_then(|t| t.parse().ok()).ok_or_else(|| err(path, "expected a list size"))?;
     let i = skip(b, i);
-    if b.get(i) != Some(&b'(') {
-        return Err(err(path, "expected '(' after the list size"));
+    match b.get(i) {
+        Some(&c) if c == b'(' || c == b'{' => Ok((n, i + 1, c)),
+        _ => Err(err(path, "expected '(' or '{' after the list size")),
     }
-    Ok((n, i + 1))
 }
 
 fn numbers(b: &[u8], from: usize, count: usize, path: &Path) -> Result<(Vec<f64>, usize)> {
@@ -106,7 +116,13 @@ fn raw_i32(b: &[u8], n: usize, path: &Path) -> Result<Vec<usize>> {
 
 fn read_labels(path: &Path) -> Result<Vec<usize>> {
     let (b, binary) = body(path)?;
-    let (n, i) = list_start(&b, 0, path)?;
+    let (n, i, bracket) = list_head(&b, 0, path)?;
+    if bracket == b'{' {
+        // N{v}: every label v (a one-cell mesh's owner list), in ascii and
+        // in binary files alike.
+        let v = if binary { raw_i32(&b[i..], 1, path)?[0] } else { numbers(&b, i, 1, path)?.0[0] as usize };
+        return Ok(vec![v; n]);
+    }
     if binary {
         raw_i32(&b[i..], n, path)
     } else {
@@ -245,4 +261,25 @@ fn cell_geometry(
         cen[c] = if vol[c] > 0.0 { cen[c] / vol[c] } else { est[c] };
     }
     (cen, vol)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_read_in_the_uniform_form() {
+        let dir = std::env::temp_dir().join(format!("rdem-polymesh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let head = "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class labelList;\n    object owner;\n}\n";
+        let f = dir.join("owner");
+        std::fs::write(&f, format!("{head}\n6{{0}}\n")).unwrap();
+        assert_eq!(read_labels(&f).unwrap(), vec![0; 6]);
+        std::fs::write(&f, format!("{head}\n3\n(\n0\n2\n1\n)\n")).unwrap();
+        assert_eq!(read_labels(&f).unwrap(), vec![0, 2, 1]);
+        std::fs::write(&f, format!("{head}\n3 [0 1 2]\n")).unwrap();
+        let e = read_labels(&f).unwrap_err().to_string();
+        assert!(e.contains("owner") && e.contains("'(' or '{'"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }
