@@ -195,6 +195,26 @@ impl World {
                 )));
             }
         }
+        // A periodic axis must not be bounded by walls or open patches: the
+        // particles at the two ends would touch across the domain.
+        for k in (0..3).filter(|&k| per.axes[k]) {
+            let tol = 1e-9 * per.len[k].max(f64::MIN_POSITIVE);
+            for p in mesh.patches.iter().filter(|p| p.kind == "wall" || p.kind == "patch") {
+                let bounds_axis = (p.start..p.start + p.size).any(|f| {
+                    let (n, c) = (mesh.face_normals[f], mesh.face_centres[f]);
+                    n[k].abs() > 0.99 * n.norm() && ((c[k] - lo[k]).abs() < tol || (c[k] - hi[k]).abs() < tol)
+                });
+                if bounds_axis {
+                    return Err(DemError::Input(format!(
+                        "{src}: 'periodic' has axis {}, but patch '{}' (type {}) bounds the mesh along it; \
+                         a periodic axis needs the mesh's faces there to be empty or cyclic patches (or remove the axis from 'periodic')",
+                        ["x", "y", "z"][k],
+                        p.name,
+                        p.kind
+                    )));
+                }
+            }
+        }
         let mut outflow = vec![false; mesh.patches.len()];
         for name in &self.settings.coupling.outlet_patches {
             match mesh.patch_index(name) {

@@ -13,6 +13,7 @@ mod common;
 use common::ice::{ICE, dict, settling_mesh};
 use common::{idx, world};
 use rust_dem::config::Settings;
+use rust_dem::geometry::FoamMesh;
 use rust_dem::{DemError, Vec3, World};
 use std::path::Path;
 
@@ -126,4 +127,22 @@ fn a_huge_cfd_step_or_thread_count_is_refused_not_run() {
     let m = e.to_string();
     println!("test 8b: {m}");
     assert!(m.contains("threads") && m.contains("cores"), "{m}");
+}
+
+/// Test 8c: a contradiction in the scene is refused when the mesh is set:
+/// a periodic axis bounded by wall or open patches (the particles at the
+/// two ends would touch across the domain). The same axis bounded by empty
+/// patches is accepted.
+#[test]
+fn a_periodic_axis_bounded_by_walls_or_inlets_is_refused() {
+    let text = format!("{} periodic (z);", dict(0.8, 0.1, "", ""));
+    let block = |z: &str| FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 4e-3, 1.2e-3), [4, 4, 1], ["patch", "patch", "wall", "wall", z, z]);
+    for kind in ["wall", "patch"] {
+        let mut w = World::new(Settings::parse(&text, "test/demProperties").unwrap(), Vec3::zeros(), Path::new("/tmp")).unwrap();
+        let e = w.set_mesh(block(kind)).expect_err("periodic z bounded by walls accepted").to_string();
+        println!("test 8c: {e}");
+        assert!(e.contains("periodic") && e.contains("axis z") && e.contains(&format!("type {kind}")), "{e}");
+    }
+    let mut w = World::new(Settings::parse(&text, "test/demProperties").unwrap(), Vec3::zeros(), Path::new("/tmp")).unwrap();
+    w.set_mesh(block("empty")).unwrap();
 }
