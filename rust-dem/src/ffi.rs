@@ -444,6 +444,14 @@ pub unsafe extern "C" fn rdem_world_set_mesh(
                 slice_arg(m.cell_volumes, m.n_cells, "mesh.cell_volumes")?,
             )
         };
+        for (what, v) in [("mesh.points", points), ("mesh.cell_centres", centres), ("mesh.cell_volumes", volumes)] {
+            if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+                return Err(DemError::Input(format!("{what}[{k}] is {}: the mesh must be finite", v[k])));
+            }
+        }
+        if let Some(k) = volumes.iter().position(|&x| x <= 0.0) {
+            return Err(DemError::Input(format!("mesh.cell_volumes[{k}] is {}: cell volumes must be positive", volumes[k])));
+        }
         let offsets = labels(offsets, "mesh.face_offsets")?;
         let n_fp = offsets.last().copied().unwrap_or(0);
         // SAFETY: the offsets state how many face points there are.
@@ -603,6 +611,9 @@ pub unsafe extern "C" fn rdem_world_write(world: *const RdemWorld, dir: *const c
         let w = unsafe { world.as_ref() }.ok_or_else(|| null("world"))?;
         // SAFETY: NUL-terminated by contract.
         let d = unsafe { str_arg(dir, "dir") }?;
+        if d.trim().is_empty() {
+            return Err(DemError::Input("rdem_world_write: the folder to write into is empty (it would be the current folder)".into()));
+        }
         w.run.write(Path::new(d))
     })
 }

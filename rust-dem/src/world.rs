@@ -349,6 +349,19 @@ impl World {
         if !(rho > 0.0 && rho.is_finite() && nu > 0.0 && nu.is_finite()) {
             return Err(DemError::Input(format!("fluid density {rho} and viscosity {nu} must be positive")));
         }
+        // A non-finite fluid is the fluid solver's failure: name it, before
+        // it makes the particles non-finite and the DEM step takes the blame.
+        for (what, f) in [("velocity U", Some(u)), ("pressure gradient", Some(grad_p)), ("curl(U)", curl_u)] {
+            if let Some(k) = f.and_then(|f| f.iter().position(|x| !x.is_finite())) {
+                let c = k / 3;
+                return Err(DemError::Physics(format!(
+                    "the fluid {what} handed to the DEM is not finite in cell {c} (centre {:?} m) at t = {} s: \
+                     the fluid solution diverged (check the CFD step's Courant number and the solver's residuals)",
+                    geo.mesh.cell_centres[c].as_slice(),
+                    self.time
+                )));
+            }
+        }
         if self.needs_curl() && curl_u.is_none() {
             return Err(DemError::Input("lift is on: curl(U) must be passed".into()));
         }

@@ -111,3 +111,24 @@ fn a_restart_before_the_injection_takes_the_case_seed() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Injection through a patch no fluid enters by (a wall, an empty side) is
+/// refused when the mesh is set, naming the patch and its type; an inlet
+/// patch is accepted.
+#[test]
+fn injection_through_a_wall_or_empty_patch_is_refused() {
+    for (patch, kind) in [("ymin", "wall"), ("zmin", "empty")] {
+        let text = format!(
+            "particles {{ diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
+             contact {{ restitution 0.8; friction 0.1; }} coupling {{ forces (); }}
+             injection {{ patch {patch}; rate 1e3; velocity (0 0 0); }}"
+        );
+        let s = rust_dem::config::Settings::parse(&text, "test/demProperties").unwrap();
+        let mut w = World::new(s, Vec3::zeros(), std::path::Path::new("/tmp")).unwrap();
+        let mesh = FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 4e-3, 1.2e-3), [4, 4, 1], ["patch", "patch", "wall", "wall", "empty", "empty"]);
+        let e = w.set_mesh(mesh).expect_err("injection through a wall accepted").to_string();
+        assert!(e.contains(&format!("patch '{patch}' is of type {kind}")) && e.contains("inlet"), "{e}");
+    }
+    let mut w = world("patch xmin; rate 1e3; velocity (0 0 0);");
+    w.evolve(1e-4).unwrap();
+}

@@ -581,6 +581,28 @@ int main(int argc, char **argv) {
         }
     }
 
+    /* 7c. Contradictions through the ABI are refused with what is wrong: a
+     * NaN cell centre, an empty folder to write into, a non-finite fluid
+     * velocity (the fluid's failure, not the DEM step's). */
+    {
+        RdemWorld *wb = NULL;
+        expect_ok(rdem_world_create(cas, &wb), "rdem_world_create (contradictions)");
+        double saved = mesh.centres[7];
+        mesh.centres[7] = NAN;
+        expect_status(rdem_world_set_mesh(wb, &rm, mesh.patches, 6), RdemInvalidInput, "set_mesh with a NaN cell centre");
+        check(strstr(rdem_last_error(), "mesh.cell_centres[7]") != NULL, "the NaN cell centre is named (\"%s\")", rdem_last_error());
+        mesh.centres[7] = saved;
+        expect_ok(rdem_world_set_mesh(wb, &rm, mesh.patches, 6), "set_mesh after the fix");
+        expect_status(rdem_world_write(wb, ""), RdemInvalidInput, "rdem_world_write(\"\")");
+        double saved_u = u[3 * 4];
+        u[3 * 4] = NAN;
+        st = rdem_world_evolve(wb, &fluid, DT);
+        check(st == RdemPhysicsError && strstr(rdem_last_error(), "not finite in cell 4") && strstr(rdem_last_error(), "fluid"),
+              "a NaN fluid velocity is named as the fluid's, with its cell (%s: \"%s\")", status_name(st), rdem_last_error());
+        u[3 * 4] = saved_u;
+        rdem_world_destroy(wb);
+    }
+
     /* 8. Release everything; remove the scratch directory. */
     rdem_world_destroy(w2);
     rdem_world_destroy(w);

@@ -75,6 +75,13 @@ impl Injector {
             )));
         };
         let p = &mesh.patches[pi];
+        if p.kind == "wall" || p.kind == "empty" || p.kind == "cyclic" || p.kind == "symmetry" || p.kind == "symmetryPlane" {
+            return Err(DemError::Input(format!(
+                "{source}, dictionary 'injection': patch '{}' is of type {}, through which no fluid enters; \
+                 inject through an inlet patch (type patch) or into a 'region'",
+                p.name, p.kind
+            )));
+        }
         if p.size == 0 {
             return Err(DemError::Input(format!("{source}: injection patch '{}' has no faces", p.name)));
         }
