@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Nothing lost when a run is killed: demPimpleFoam killed with SIGKILL at
+# random moments (in a step, in a write) again and again, each time continued
+# with the documented `./Allrun --restart` (etc/plugRun), ends in the same
+# DEM state as the run that was never interrupted: the same particle ids,
+# positions and velocities, bit for bit.
+. "$(dirname "$0")/../lib.sh"
+scratch
+
+# A short coupled case that writes often (every 4 CFD steps), so that the
+# kills land in steps and in writes alike.
+base=$SCRATCH/base
+short_orifice_case "$base" 0.1 0.002 0.002 50000
+run_in "$base" blockMesh || { not_ok "blockMesh" "$(tail "$base/log.blockMesh")"; finish; }
+
+straight=$SCRATCH/straight
+cp -r "$base" "$straight"
+run_in "$straight" demPimpleFoam || { not_ok "uninterrupted run" "$(tail -15 "$straight/log.demPimpleFoam")"; finish; }
+
+# The demPimpleFoam process running in folder $1, if any.
+solver_in() {
+    local pid
+    for pid in $(pgrep -x demPimpleFoam); do
+        [ "$(readlink "/proc/$pid/cwd" 2>/dev/null)" = "$1" ] && { echo "$pid"; return; }
+    done
+}
+
+killed=$SCRATCH/killed
+cp -r "$base" "$killed"
+killed=$(cd "$killed" && pwd -P)
+kills=0 rounds=0 done=no
+RANDOM=12345
+while [ $rounds -lt 40 ]; do
+    rounds=$((rounds + 1))
+    (cd "$killed" && "$REPO/etc/plugRun" --restart --no-plots >> log.allrun 2>&1) &
+    runner=$!
+    # A kill 0.4-1.4 s after the start (the start-up of the solver included).
+    sleep "0.$((RANDOM % 10))$((RANDOM % 10))"
+    sleep 0.4
+    pid=$(solver_in "$killed")
+    if [ -n "$pid" ] && kill -9 "$pid" 2>/dev/null; then
+        kills=$((kills + 1))
+        wait "$runner" 2>/dev/null
+    elif wait "$runner"; then
+        # It finished before the kill: the run reached its end time.
+        done=yes
+        break
+    fi
+    if [ $kills -ge 12 ]; then
+        # Enough kills: let it run to the end.
+        (cd "$killed" && "$REPO/etc/plugRun" --restart --no-plots >> log.allrun 2>&1) && done=yes
+        break
+    fi
+done
+if [ "$done" != yes ]; then
+    not_ok "killed run continued to its end with Allrun --restart" "$(tail -12 "$killed/log.allrun")"
+    finish
+fi
+moved=$(ls -d "$killed"/*.incomplete 2>/dev/null | wc -l)
+python3 - "$straight/0.1/dem/state.json" "$killed/0.1/dem/state.json" "$kills" "$moved" <<'PY'
+import json, sys
+s, r = (json.load(open(f))["particles"] for f in sys.argv[1:3])
+kills, moved = sys.argv[3], sys.argv[4]
+same = s["id"] == r["id"] and s["pos"] == r["pos"] and s["vel"] == r["vel"]
+print(f"{'ok' if same else 'not ok'} - a run killed {kills} times (SIGKILL, {moved} half-written time folders"
+      f" moved aside) and continued with Allrun --restart ends in the uninterrupted run's state"
+      f" ({len(s['id'])} particles, ids, positions and velocities bit for bit)")
+sys.exit(0 if same else 1)
+PY
+[ $? -eq 0 ] || FAILED=1
+[ "$kills" -ge 10 ] && ok "at least 10 kills ($kills)" || not_ok "at least 10 kills" "only $kills: the run finished between kills"
+finish
