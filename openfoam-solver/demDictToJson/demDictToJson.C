@@ -81,7 +81,18 @@ int main(int argc, char* argv[])
     try
     {
         IFstream is(file);
-        const dictionary dict(is);
+        // With the header kept: OpenFOAM reads a case's dictionary only
+        // with one (the solver refuses it without), so does this reader.
+        dictionary dict(is, true);
+        if (!dict.isDict("FoamFile"))
+        {
+            std::cerr << file << ": no FoamFile header; OpenFOAM reads a"
+                << " dictionary file only with one, e.g. FoamFile { version"
+                << " 2.0; format ascii; class dictionary; object "
+                << file.name() << "; }\n";
+            return 1;
+        }
+        dict.remove("FoamFile");
         json << dictToJson(file)(dict);
         json.flush();
     }

@@ -784,10 +784,11 @@ mod tests {
         let case = std::env::temp_dir().join(format!("rust-dem-syntax-{}", std::process::id()));
         std::fs::create_dir_all(case.join("constant")).unwrap();
         std::fs::write(case.join("constant/material"), "rho 916;\nE 1e5;\n").unwrap();
-        let flat = "particles { diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }\n\
+        let flat = "FoamFile { version 2.0; format ascii; class dictionary; object demProperties; }\n\
+            particles { diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }\n\
             timeStep { rayleighFraction 0.1; }\n\
             contact { restitution 0.8; friction 0.1; rollingFriction 0.002; wallFriction 0.05; wallRatio 0.1; tangentialRestitution 0.1; }\n";
-        let rich = "#include \"material\"\n\
+        let rich = "FoamFile { version 2.0; format ascii; class dictionary; object demProperties; } #include \"material\"\n\
             d 4e-4;\n\
             particles { diameter $d; density ${rho}; youngsModulus #eval{ 2*$E/2 }; poissonsRatio 0.36; }\n\
             timeStep { rayleighFraction #eval{ 1/10 }; }\n\
@@ -814,7 +815,8 @@ mod tests {
         let case = std::env::temp_dir().join(format!("rust-dem-include-{}", std::process::id()));
         std::fs::create_dir_all(case.join("constant")).unwrap();
         std::fs::write(case.join("constant/contact"), "// contact laws\nrestitution 0.8;\nfriction 0.1;\nnormalModel hertzz;\n").unwrap();
-        std::fs::write(case.join("constant/demProperties"), GOOD.replace("contact { restitution 0.8; friction 0.1; }", "contact\n{\n    #include \"contact\"\n}\n")).unwrap();
+        let text = GOOD.replace("contact { restitution 0.8; friction 0.1; }", "contact\n{\n    #include \"contact\"\n}\n");
+        std::fs::write(case.join("constant/demProperties"), format!("FoamFile {{ version 2.0; format ascii; class dictionary; object demProperties; }}\n{text}")).unwrap();
         let m = Settings::read_case(&case).unwrap_err().to_string();
         std::fs::remove_dir_all(&case).unwrap();
         assert!(m.contains("constant/contact line 4, dictionary 'contact'") && m.contains("'hertzz'") && m.contains("hertz, linear"), "{m}");

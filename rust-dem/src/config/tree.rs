@@ -237,6 +237,13 @@ impl Dict {
         let dir = std::env::temp_dir().join(format!("rust-dem-dict-{}-{}", std::process::id(), COUNT.fetch_add(1, Ordering::Relaxed)));
         std::fs::create_dir_all(&dir).map_err(|e| DemError::Io(format!("cannot create {}: {e}", dir.display())))?;
         let file = dir.join(Path::new(source).file_name().unwrap_or("dictionary".as_ref()));
+        // A text without its FoamFile header gets one (OpenFOAM's reader
+        // wants it in a file), on its first line so that line numbers hold.
+        let text = if text.contains("FoamFile") {
+            text.to_string()
+        } else {
+            format!("FoamFile {{ version 2.0; format ascii; class dictionary; object dictionary; }} {text}")
+        };
         let read = std::fs::write(&file, text)
             .map_err(|e| DemError::Io(format!("cannot write {}: {e}", file.display())))
             .and_then(|()| Self::read_file(&file));

@@ -65,6 +65,8 @@ fn list_head(b: &[u8], i: usize, path: &Path) -> Result<(usize, usize, u8)> {
     let i = skip(b, i);
     match b.get(i) {
         Some(&c) if c == b'(' || c == b'{' => Ok((n, i + 1, c)),
+        // An empty list in a binary file is its size alone.
+        _ if n == 0 => Ok((0, i, b'(')),
         _ => Err(err(path, "expected '(' or '{' after the list size")),
     }
 }
@@ -277,6 +279,9 @@ mod tests {
         assert_eq!(read_labels(&f).unwrap(), vec![0; 6]);
         std::fs::write(&f, format!("{head}\n3\n(\n0\n2\n1\n)\n")).unwrap();
         assert_eq!(read_labels(&f).unwrap(), vec![0, 2, 1]);
+        // An empty list as a binary file has it: the size alone.
+        std::fs::write(&f, format!("{head}\n\n0\n\n// end\n")).unwrap();
+        assert_eq!(read_labels(&f).unwrap(), Vec::<usize>::new());
         std::fs::write(&f, format!("{head}\n3 [0 1 2]\n")).unwrap();
         let e = read_labels(&f).unwrap_err().to_string();
         assert!(e.contains("owner") && e.contains("'(' or '{'"), "{e}");

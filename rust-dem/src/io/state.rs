@@ -153,7 +153,7 @@ fn validate(p: &Particles, next_id: u64, path: &Path) -> Result<()> {
             return bad(format!("particle {} has a non-finite position, velocity or spin", p.id[i]));
         }
         if !(p.radius[i] > 0.0 && p.radius[i].is_finite() && p.mass[i] > 0.0 && p.mass[i].is_finite()) {
-            return bad(format!("particle {} has radius {} m and mass {} kg; both must be positive and finite", p.id[i], p.radius[i], p.mass[i]));
+            return bad(format!("particle {} has radius {:e} m and mass {:e} kg; both must be positive and finite", p.id[i], p.radius[i], p.mass[i]));
         }
     }
     Ok(())
