@@ -132,3 +132,24 @@ fn injection_through_a_wall_or_empty_patch_is_refused() {
     let mut w = world("patch xmin; rate 1e3; velocity (0 0 0);");
     w.evolve(1e-4).unwrap();
 }
+
+/// An injection region with no point in the mesh (outside the domain) is
+/// refused when the mesh is set, with the mesh's bounds; one inside is not.
+#[test]
+fn an_injection_region_outside_the_mesh_is_refused() {
+    let text = |region: &str| {
+        format!(
+            "particles {{ diameter 4e-4; density 916; youngsModulus 1e5; poissonsRatio 0.36; }}
+             contact {{ restitution 0.8; friction 0.1; }} coupling {{ forces (); }}
+             injection {{ region {region}; rate 1e3; velocity (0 0 0); }}"
+        )
+    };
+    let mesh = || FoamMesh::block(Vec3::zeros(), Vec3::new(4e-3, 4e-3, 1.2e-3), [4, 4, 1], ["patch", "patch", "wall", "wall", "empty", "empty"]);
+    let s = rust_dem::config::Settings::parse(&text("((0.01 0.01 0) (0.02 0.02 0.001))"), "test/demProperties").unwrap();
+    let mut w = World::new(s, Vec3::zeros(), std::path::Path::new("/tmp")).unwrap();
+    let e = w.set_mesh(mesh()).expect_err("a region outside the mesh accepted").to_string();
+    assert!(e.contains("region") && e.contains("no point inside the mesh"), "{e}");
+    let s = rust_dem::config::Settings::parse(&text("((0.001 0.001 0) (0.003 0.003 0.0012))"), "test/demProperties").unwrap();
+    let mut w = World::new(s, Vec3::zeros(), std::path::Path::new("/tmp")).unwrap();
+    w.set_mesh(mesh()).unwrap();
+}

@@ -54,6 +54,24 @@ impl Injector {
             // A box: centre and three half-axes; no patch, no flow rate.
             let centre = 0.5 * (lo + hi);
             let half = 0.5 * (hi - lo);
+            // Some of it must be fluid: the centre or a point of a 5 x 5 x 5
+            // lattice over the box inside the mesh (not all in a plate, not
+            // outside the domain), else every insertion would be deferred
+            // and the warning would blame the rate.
+            let inside = (0..125).any(|k| {
+                let f = Vec3::new((k % 5) as f64, ((k / 5) % 5) as f64, (k / 25) as f64) / 4.0;
+                mesh.search(&(lo + (hi - lo).component_mul(&f))).is_some()
+            });
+            if !inside && mesh.search(&centre).is_none() {
+                return Err(DemError::Input(format!(
+                    "{source}, dictionary 'injection': region ({:?} {:?}) has no point inside the mesh (bounds {:?} to {:?}): \
+                     it lies outside the domain or inside a solid part of it; move it into the fluid",
+                    lo.as_slice(),
+                    hi.as_slice(),
+                    mesh.bounds.0.as_slice(),
+                    mesh.bounds.1.as_slice()
+                )));
+            }
             return Ok(Injector {
                 props: props.clone(),
                 faces: Vec::new(),
