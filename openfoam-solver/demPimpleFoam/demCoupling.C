@@ -483,6 +483,24 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
 
     sendMesh();
 
+    // An injection that cannot start before the run ends: no particle would
+    // enter, and nothing else would say why.
+    if (properties_.isDict("injection"))
+    {
+        const scalar tInj =
+            properties_.subDict("injection").getOrDefault<scalar>("startTime", 0);
+        const scalar tEnd = mesh.time().endTime().value();
+        if (tInj >= tEnd)
+        {
+            WarningInFunction
+                << "injection startTime " << tInj << " s in "
+                << properties_.objectPath().c_str()
+                << " is not before endTime " << tEnd
+                << " s in system/controlDict: no particle will be injected in"
+                << " this run" << endl;
+        }
+    }
+
     const fileName restartDir = demDir(mesh.time().timeName());
     if (isFile(restartDir/"state.json"))
     {

@@ -119,6 +119,9 @@ solver "restart: not JSON" restart error "restart_state 'pass' && echo '{' > 0.0
 solver "periodic axis bounded by walls" contradiction error "set_entry periodic '(y z)'" "axis y" "type wall"
 solver "injection through a wall patch" contradiction error "set_entry injection.patch walls" "is of type wall"
 solver "injection through an empty patch" contradiction error "set_entry injection.patch frontAndBack" "is of type empty"
+solver "an injection region outside the domain" contradiction error "set_entry injection '{ region ((1 1 0) (1.1 1.1 0.001)); rate 1e4; velocity (0 0 0); }'" \
+    "no point inside the mesh"
+solver "an injection start after endTime is said" contradiction ok "set_entry injection.startTime 1" "no particle will be injected"
 solver "a CFD step that needs 1e6 DEM sub-steps" contradiction error "foamDictionary -entry deltaT -set 30 system/controlDict && foamDictionary -entry endTime -set 30 system/controlDict" \
     "sub-steps" "deltaT" "youngsModulus"
 
