@@ -31,6 +31,18 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+/// `println!` that ends the program quietly when standard output is gone
+/// (`rust-dem mesh . | head -1`) instead of panicking, with the status a
+/// Unix tool killed by SIGPIPE has.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if writeln!(std::io::stdout(), $($t)*).is_err() {
+            std::process::exit(141);
+        }
+    }};
+}
+
 fn usage() -> ExitCode {
     eprintln!(
         "usage: rust-dem check CASE\n       rust-dem run CASE [--end T] [--step DT] [--write W] [--threads N]\n       rust-dem mesh CASE\n       rust-dem impact CASE [--speed V] [--pair]\n       rust-dem version"
@@ -155,7 +167,7 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
         }
     }
     let wall = clock.elapsed().as_secs_f64();
-    println!(
+    say!(
         "rust-dem run: done, t = {} s, {} particles, {:.3} s wall, {:.3e} particle-steps, {:.3} M particle-steps/s, {} neighbour-list builds",
         world.time,
         world.particles.len(),
@@ -166,7 +178,7 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
     );
     let t = world.timers;
     let total = (t.neighbour_list + t.forces + t.integrate + t.locate + t.coupling + t.insertion).max(1e-12);
-    println!(
+    say!(
         "rust-dem run: stages: neighbour list {:.1} %, forces {:.1} %, integrate {:.1} %, locate {:.1} %, coupling {:.1} %, insertion {:.1} % of {:.3} s",
         100.0 * t.neighbour_list / total,
         100.0 * t.forces / total,
@@ -284,7 +296,7 @@ fn impact(case: &Path, speed: f64, pair: bool) -> Result<()> {
         "stepsPerSimulatedSecond": 1.0 / dt,
         "wall": wall,
     });
-    println!("{json}");
+    say!("{json}");
     Ok(())
 }
 
@@ -320,13 +332,13 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("version") => {
-            println!("rust-dem {} (C ABI {})", env!("CARGO_PKG_VERSION"), rust_dem::ffi::RDEM_ABI_VERSION);
+            say!("rust-dem {} (C ABI {})", env!("CARGO_PKG_VERSION"), rust_dem::ffi::RDEM_ABI_VERSION);
             ExitCode::SUCCESS
         }
         Some("check") if args.len() == 2 => match check(Path::new(&args[1])) {
             Ok(w) => {
                 let p = &w.settings.particles;
-                println!(
+                say!(
                     "{}: OK. Particles d = {:e} m, Rayleigh time {:e} s, DEM step {:e} s.",
                     w.settings.source.display(),
                     p.diameter,
@@ -343,7 +355,7 @@ fn main() -> ExitCode {
         Some("mesh") if args.len() == 2 => match polymesh::read_case_mesh(Path::new(&args[1])) {
             Ok(m) => {
                 let (lo, hi) = m.bounds;
-                println!(
+                say!(
                     "cells {} faces {} points {} volume {:.12e} bounds ({} {} {}) ({} {} {})",
                     m.n_cells(),
                     m.owner.len(),
@@ -352,7 +364,7 @@ fn main() -> ExitCode {
                     lo.x, lo.y, lo.z, hi.x, hi.y, hi.z
                 );
                 for p in &m.patches {
-                    println!("patch {} {} {} faces", p.name, p.kind, p.size);
+                    say!("patch {} {} {} faces", p.name, p.kind, p.size);
                 }
                 ExitCode::SUCCESS
             }

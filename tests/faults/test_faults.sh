@@ -142,6 +142,36 @@ check "diameter 0" message error "set_entry particles.diameter 0" "diameter 0" "
 check "poissonsRatio 0.5" message error "set_entry particles.poissonsRatio 0.5" "poissonsRatio 0.5" "(-1, 0.5)"
 check "a DEM step above the Rayleigh time" message error "set_entry timeStep '{ deltaT 1; }'" "deltaT" "Rayleigh time"
 
+# ---- Settings a user gets wrong (refused by rust-dem check as by the solver,
+# tests/solver/test_bad_input.sh); each names the file, the keyword and what
+# is allowed
+check "no particles dictionary" settings error "foamDictionary -entry particles -remove $props" "particles" "missing"
+check "a misspelled top-level keyword" settings error "sed -i 's/^periodic /periodc /' $props" "periodc" "did you mean 'periodic'"
+check "a word where a number belongs" settings error "set_entry contact.friction abc" "friction" "abc"
+check "restitution 1.5" settings error "set_entry contact.restitution 1.5" "restitution 1.5" "[1e-6, 1]"
+check "an unknown normal model" settings error "set_entry contact.normalModel hertzz" "hertzz" "hertz, linear"
+check "an unknown cohesion model" settings error "set_entry contact.cohesionModel jkr" "jkr" "none, constant"
+check "a wall patch not in the mesh" settings error "set_entry walls '{ patches (nosuch); }'" "nosuch" "walls"
+check "an STL file that is not there" settings error "set_entry walls '{ stl (\"nosuch.stl\"); }'" "nosuch.stl"
+check "an outlet patch not in the mesh" settings error "set_entry coupling.outletPatches '(nosuch)'" "outlet patch 'nosuch'" "inlet, outlet"
+check "an injection patch not in the mesh" settings error "set_entry injection.patch nosuch" "patch 'nosuch'" "inlet, outlet"
+check "injection through both a patch and a region" settings error "set_entry injection.region '((0.001 0.001 0) (0.002 0.002 0.001))'" "exactly one of 'patch'"
+check "injection with neither rate nor solidsFraction" settings error "foamDictionary -entry injection.rate -remove $props" "exactly one of 'rate'"
+check "solidsFraction 0.9" settings error "foamDictionary -entry injection.rate -remove $props; set_entry injection.solidsFraction 0.9" "solidsFraction 0.9" "[0, 0.6]"
+check "alphaMin 0" settings error "set_entry coupling.alphaMin 0" "alphaMin 0" "[0.01, 1]"
+check "rayleighFraction 2" settings error "set_entry timeStep '{ rayleighFraction 2; }'" "rayleighFraction 2" "[1e-6, 1]"
+check "threads -1" settings error "set_entry threads -1" "threads -1" "0 (automatic) or positive"
+check "a periodic axis that does not exist" settings error "set_entry periodic '(w)'" "w"
+check "overlapWarning 0" settings error "set_entry contact.overlapWarning 0" "overlapWarning 0" "positive"
+check "blockedFraction 1.5" settings error "set_entry monitor.blockedFraction 1.5" "blockedFraction 1.5" "[1e-6, 0.999]"
+check "no constant/g" settings error "rm constant/g" "constant/g"
+check "no constant/demProperties" settings error "rm $props" "demProperties"
+check "an initial particle file that is not there" settings error "echo 'initialParticles \"constant/nosuch\";' >> $props" "constant/nosuch"
+solver "an initial particle file with a short line" settings error "particles_file '0.01 0.005 0.0006\n0.01 0.005\n'" "constant/particles line 2"
+solver "an initial particle overlapping a wall" settings error "particles_file '0.01 0.00005 0.0006\n'" "line 1" "a wall"
+solver "a restart state of another format" restart error "restart_state 's[\"format\"] = \"other\"'" "format 'other'"
+solver "a restart particle whose cell is not in the mesh" restart error "restart_state 'p[\"cell\"][0] = 10**9'" "outside the mesh"
+
 # ---- 9. One reader for both (OpenFOAM's): the solver and rust-dem check agree
 for edit in "printf '\xef\xbb\xbf' | cat - $props > p && mv p $props" \
             "sed -i '/^FoamFile/,/^}/d' $props"; do
