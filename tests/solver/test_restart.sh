@@ -113,4 +113,25 @@ else
     not_ok "Allrun --restart after a kill mid-write continues from the latest complete time to the straight run's state" \
         "$(tail -8 "$c/log.allrun")" "$(ls "$c")"
 fi
+# Allrun --from-startup reruns the injection from the start-up: the times
+# after it go (Debian's foamListTimes has no -later, which left them and
+# continued from the latest), and the rerun ends where the first run did.
+c=$SCRATCH/fromstartup
+short_orifice_case "$c" 0.006 0.002 0.002 50000
+run_in "$c" blockMesh && run_in "$c" demPimpleFoam ||
+    { not_ok "a run for --from-startup" "$(tail -5 "$c"/log.*)"; finish; }
+cp "$c/0.006/dem/state.json" "$SCRATCH/first.json"
+echo "stale" > "$c/0.006/marker"
+if (cd "$c" && "$REPO/etc/plugRun" --from-startup --no-plots > log.allrun 2>&1) &&
+   grep -q "reusing the start-up at t = 0.002" "$c/log.allrun" && [ ! -e "$c/0.006/marker" ] &&
+   python3 - "$SCRATCH/first.json" "$c/0.006/dem/state.json" <<'PY'
+import json, sys
+s, r = (json.load(open(f))["particles"] for f in sys.argv[1:3])
+sys.exit(0 if s["id"] == r["id"] and s["pos"] == r["pos"] else 1)
+PY
+then
+    ok "Allrun --from-startup removes the later times and reruns the injection to the first run's state"
+else
+    not_ok "Allrun --from-startup removes the later times and reruns the injection to the first run's state" "$(tail -6 "$c/log.allrun")"
+fi
 finish
