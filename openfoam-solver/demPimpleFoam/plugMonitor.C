@@ -4,6 +4,8 @@
 \*---------------------------------------------------------------------------*/
 
 #include "plugMonitor.H"
+#include <iomanip>
+#include <sstream>
 #include "totalPressureFvPatchScalarField.H"
 #include "OFstream.H"
 
@@ -233,17 +235,28 @@ bool Foam::plugMonitor::update
         const scalar tEnd = runTime.endTime().value();
         const scalar done = (t - t0)/max(tEnd - t0, VSMALL);
         const RdemStats s = dem_.stats();
+        // Figures to 4 significant digits; the percentage is of the
+        // smoothed velocity (the one the blockage test uses), printed too.
+        const auto sig4 = [](const scalar x)
+        {
+            std::ostringstream os;
+            os << std::setprecision(4) << x;
+            return os.str();
+        };
         Info<< "Progress: t = " << t << " s of " << tEnd << " ("
             << label(100*done) << " %), " << s.n_particles << " particles ("
-            << r.deposited << " deposited), mean velocity " << U << " m/s";
+            << r.deposited << " deposited), mean velocity "
+            << sig4(U).c_str() << " m/s";
         if (r.reference_velocity > 0)
         {
-            Info<< " (" << label(100*r.smoothed_velocity/r.reference_velocity)
-                << " % of " << r.reference_velocity << ")";
+            Info<< ", smoothed " << sig4(r.smoothed_velocity).c_str()
+                << " m/s = " << label(100*r.smoothed_velocity/r.reference_velocity + 0.5)
+                << " % of the " << sig4(r.reference_velocity).c_str()
+                << " m/s before injection";
         }
         if (upstreami_ >= 0)
         {
-            Info<< ", pressure drop " << dp << " Pa";
+            Info<< ", pressure drop " << sig4(dp).c_str() << " Pa";
         }
         Info<< ", wall " << label(wall) << " s";
         if (done > 0 && done < 1)
