@@ -134,4 +134,26 @@ then
 else
     not_ok "Allrun --from-startup removes the later times and reruns the injection to the first run's state" "$(tail -6 "$c/log.allrun")"
 fi
+# The tutorial's own write settings (ascii, writePrecision 17), not the
+# binary the tests above write: a restart from a write continues exactly.
+t=$SCRATCH/tutorialwrites
+short_orifice_case "$t" 0.01 0.005 0.002 50000
+for e in writeFormat writePrecision; do
+    foamDictionary -entry $e -set "$(foamDictionary -entry $e -value "$REPO/tutorials/orificePlug2D/system/controlDict")" "$t/system/controlDict" >/dev/null
+done
+run_in "$t" blockMesh && run_in "$t" demPimpleFoam || { not_ok "a run with the tutorial's writes" "$(tail -5 "$t"/log.*)"; finish; }
+r=$SCRATCH/tutorialwrites.restart
+mkdir -p "$r"
+cp -r "$t/0" "$t/0.005" "$t/constant" "$t/system" "$r"/
+foamDictionary -entry startFrom -set latestTime "$r/system/controlDict" >/dev/null
+if run_in "$r" demPimpleFoam && python3 - "$t/0.01/dem/state.json" "$r/0.01/dem/state.json" <<'PY'
+import json, sys
+s, q = (json.load(open(f))["particles"] for f in sys.argv[1:3])
+sys.exit(0 if s["id"] == q["id"] and s["pos"] == q["pos"] and s["vel"] == q["vel"] else 1)
+PY
+then
+    ok "with the tutorial's writes ($(foamDictionary -entry writeFormat -value "$t/system/controlDict"), writePrecision $(foamDictionary -entry writePrecision -value "$t/system/controlDict")) a restart continues bit for bit"
+else
+    not_ok "with the tutorial's writes a restart continues bit for bit" "$(tail -5 "$r/log.demPimpleFoam")"
+fi
 finish
