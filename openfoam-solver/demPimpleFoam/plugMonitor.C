@@ -243,7 +243,8 @@ bool Foam::plugMonitor::update
             os << std::setprecision(4) << x;
             return os.str();
         };
-        Info<< "Progress: t = " << t << " s of " << tEnd << " ("
+        Info<< "Progress: t = " << runTime.timeName().c_str() << " s of "
+            << sig4(tEnd).c_str() << " ("
             << label(100*done) << " %), " << s.n_particles << " particles ("
             << r.deposited << " deposited), mean velocity "
             << sig4(U).c_str() << " m/s";
