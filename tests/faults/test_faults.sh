@@ -172,6 +172,19 @@ solver "an initial particle overlapping a wall" settings error "particles_file '
 solver "a restart state of another format" restart error "restart_state 's[\"format\"] = \"other\"'" "format 'other'"
 solver "a restart particle whose cell is not in the mesh" restart error "restart_state 'p[\"cell\"][0] = 10**9'" "outside the mesh"
 
+# ---- A CFD step ten times the usual: the injection cannot keep up, and says
+# so with the cause, more than once as the backlog grows (DEM-only runner)
+c=$(mktemp -d "$SCRATCH/case.XXXXXX"); cp -r "$base/." "$c"
+(cd "$c" && set_entry injection.rate 4e5 && set_entry injection.velocity '(0.3 0 0)' && set_entry coupling.forces '()' &&
+    timeout -s KILL "$LIMIT" rust-dem run . --end 0.03 --step 5e-3 > log.run 2>&1)
+rc=$?; [ $rc -eq 137 ] && rc=124
+n=$(grep -c "falls behind" "$c/log.run")
+if [ $rc -eq 0 ] && [ "$n" -ge 2 ]; then
+    classify "a CFD step ten times the usual: the injection says it falls behind ($n times)" contradiction ok 0 "$c/log.run" "deltaT" "never dropped"
+else
+    classify "a CFD step ten times the usual: the injection says it falls behind, more than once" contradiction ok 1 "$c/log.run" "falls behind"
+fi
+
 # ---- 9. One reader for both (OpenFOAM's): the solver and rust-dem check agree
 for edit in "printf '\xef\xbb\xbf' | cat - $props > p && mv p $props" \
             "sed -i '/^FoamFile/,/^}/d' $props"; do

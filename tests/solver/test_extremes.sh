@@ -350,8 +350,9 @@ set_entry "$props" injection.velocity "(0.3 0 0)"
 foamDictionary -entry injection.region -remove "$props" >/dev/null
 foamDictionary -entry injection.patch -add inlet "$props" >/dev/null
 (cd "$d" && rust-dem run . --end 0.002 --step 5e-4 > log.rate 2>&1)
-if grep -q "injection through patch 'inlet': no room for" "$d/log.rate" && grep -q "never dropped" "$d/log.rate"; then
-    ok "DEM-only: an injection rate of 1e12 /s is deferred with a warning ($(grep -m1 -o 'no room for [0-9]* more particles' "$d/log.rate"))"
+if grep -q "injection through patch 'inlet' falls behind" "$d/log.rate" && grep -q "never dropped" "$d/log.rate" &&
+   grep -q "deltaT" "$d/log.rate"; then
+    ok "DEM-only: an injection rate of 1e12 /s is deferred with a warning naming the way on ($(grep -m1 -o '[0-9]* particles wait for room' "$d/log.rate"))"
 else
     not_ok "DEM-only: absurd injection rate deferred with a warning" "$(tail -5 "$d/log.rate")"
 fi

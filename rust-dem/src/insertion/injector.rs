@@ -43,8 +43,9 @@ pub struct Injector {
     depth: f64,
     /// Restartable state.
     pub state: InjectorState,
-    /// The deferral warning was printed.
-    warned: bool,
+    /// The backlog [particles] above which the next deferral warning is
+    /// printed (it doubles after each).
+    warn_above: f64,
 }
 
 impl Injector {
@@ -81,7 +82,7 @@ impl Injector {
                 axes: [(Vec3::x(), half.x), (Vec3::y(), half.y)],
                 depth: half.z,
                 state: InjectorState { owed: 0.0, rng: SplitMix64::new(props.seed), injected: 0, deferred: 0, seed: Some(props.seed) },
-                warned: false,
+                warn_above: 0.0,
             });
         }
         let Some(pi) = mesh.patch_index(&props.patch) else {
@@ -129,7 +130,7 @@ impl Injector {
             axes,
             depth: 0.0,
             state: InjectorState { owed: 0.0, rng: SplitMix64::new(props.seed), injected: 0, deferred: 0, seed: Some(props.seed) },
-            warned: false,
+            warn_above: 0.0,
         })
     }
 
@@ -219,22 +220,29 @@ impl Injector {
                 None => {
                     // No room now: keep what is owed for the next step.
                     self.state.deferred += 1;
-                    if !self.warned {
-                        self.warned = true;
-                        let place = if self.props.region.is_some() { "into its region".to_string() } else { format!("through patch '{}'", self.props.patch) };
-                        crate::diagnostics::messages::warning(&format!(
-                            "injection {place}: no room for {:.0} more particles at t = {} s \
-                             ({placed} placed in this step); they are deferred to later steps, never dropped \
-                             (the backlog is in the state and dem.dat's injected column shows what entered). \
-                             The rate {rate:.3e} /s is more than the {} can take at this packing. Printed once.",
-                            self.state.owed.floor(),
-                            t + dt,
-                            if self.props.region.is_some() { "region" } else { "patch" }
-                        ));
-                    }
                     break;
                 }
             }
+        }
+        // A backlog that keeps growing means the place cannot take the rate
+        // in steps of dt (particles enter one layer per step): said when it
+        // first appears and each time it has doubled since, with the cause.
+        let backlog = self.state.owed.floor();
+        if backlog >= 1.0 && backlog > self.warn_above {
+            let first = self.warn_above == 0.0;
+            self.warn_above = (2.0 * backlog).max(2.0 * rate * dt);
+            let place = if self.props.region.is_some() { "into its region".to_string() } else { format!("through patch '{}'", self.props.patch) };
+            let what = if self.props.region.is_some() { "region" } else { "patch" };
+            crate::diagnostics::messages::warning(&format!(
+                "injection {place} {}: {backlog:.0} particles wait for room at t = {:.6} s ({placed} placed in this step \
+                 of {dt:e} s, {:.0} asked for by the rate {rate:.3e} /s; {} entered so far). They are deferred, never \
+                 dropped, but the {what} takes only a layer per step: with fewer particles per step (a smaller CFD \
+                 step, deltaT in system/controlDict) or a lower rate they keep up. Said again if the backlog doubles.",
+                if first { "falls behind" } else { "still falls behind" },
+                t + dt,
+                rate * dt,
+                self.state.injected
+            ));
         }
         placed
     }
