@@ -60,4 +60,47 @@ if run_in "$off" blockMesh && run_in "$off" demPimpleFoam; then
 else
     not_ok "coupled run with the cloud off" "$(tail -20 "$off"/log.* 2>/dev/null)"
 fi
+# The tutorial's ParaView state (view.py): rendered headless with and
+# without the particles, the picture differs where the cloud is, in many
+# pixels (the particles show in front of the slab; they were hidden inside
+# it with the README's first recipe).
+if command -v xvfb-run >/dev/null 2>&1; then
+    cp "$REPO/tutorials/orificePlug2D/view.py" "$case/"
+    for what in with no; do
+        flag=$([ $what = no ] && echo --no-particles)
+        (cd "$case" && xvfb-run -a -s "-screen 0 2000x1000x24" pvpython view.py --screenshot "$SCRATCH/view-$what.png" $flag \
+            > "$SCRATCH/view-$what.log" 2>&1)
+    done
+    cat > "$SCRATCH/compare.py" <<'PY'
+import sys
+from vtkmodules.vtkIOImage import vtkPNGReader
+from vtkmodules.util.numpy_support import vtk_to_numpy
+
+
+def pixels(path):
+    r = vtkPNGReader()
+    r.SetFileName(path)
+    r.Update()
+    img = r.GetOutput()
+    w, h, _ = img.GetDimensions()
+    return vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1).astype(float) / 255.0
+
+
+try:
+    a, b = pixels(sys.argv[1]), pixels(sys.argv[2])
+except Exception as e:
+    print(f"not ok - the tutorial's ParaView state renders\n    {e}")
+    sys.exit(1)
+differ = int((abs(a[..., :3] - b[..., :3]).sum(axis=2) > 0.05).sum())
+n = int(sys.argv[3])
+ok = a.shape == b.shape and differ > n
+print(f"{'ok' if ok else 'not ok'} - the tutorial's ParaView state (view.py) shows the particles: "
+      f"{differ} pixels differ from the picture without them ({n} particles, {a.shape[1]} x {a.shape[0]} px)")
+sys.exit(0 if ok else 1)
+PY
+    pvpython "$SCRATCH/compare.py" "$SCRATCH/view-with.png" "$SCRATCH/view-no.png" "$n_dem" 2> "$SCRATCH/compare.err"
+    [ $? -eq 0 ] || { FAILED=1; tail -n 5 "$SCRATCH"/view-*.log "$SCRATCH/compare.err"; }
+else
+    not_ok "xvfb-run found" "install xvfb (./Allwmake's package step does)"
+fi
 finish
