@@ -68,7 +68,7 @@ if command -v xvfb-run >/dev/null 2>&1; then
     cp "$REPO/tutorials/orificePlug2D/view.py" "$case/"
     for what in with no; do
         flag=$([ $what = no ] && echo --no-particles)
-        (cd "$case" && xvfb-run -a -s "-screen 0 2000x1000x24" pvpython view.py --screenshot "$SCRATCH/view-$what.png" $flag \
+        (cd "$case" && xvfb-run -a -s "-screen 0 2000x1000x24" pvpython view.py --screenshot "$SCRATCH/view-$what.png" --no-bars $flag \
             > "$SCRATCH/view-$what.log" 2>&1)
     done
     cat > "$SCRATCH/compare.py" <<'PY'
@@ -93,7 +93,10 @@ except Exception as e:
     sys.exit(1)
 differ = int((abs(a[..., :3] - b[..., :3]).sum(axis=2) > 0.05).sum())
 n = int(sys.argv[3])
-ok = a.shape == b.shape and differ > n
+# Each particle of 0.4 mm covers about 3 px across at this scale: at least
+# a pixel each, and the rest of the picture (the fluid) unchanged, so that
+# the difference is the particles, not a colour scale that moved.
+ok = a.shape == b.shape and n < differ < 40 * n
 print(f"{'ok' if ok else 'not ok'} - the tutorial's ParaView state (view.py) shows the particles: "
       f"{differ} pixels differ from the picture without them ({n} particles, {a.shape[1]} x {a.shape[0]} px)")
 sys.exit(0 if ok else 1)

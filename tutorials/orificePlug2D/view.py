@@ -4,7 +4,8 @@
 # true diameter coloured by their speed, at the latest written time.
 #
 #   paraview --state=view.py          (in the case folder; or File > Load State)
-#   pvpython view.py --screenshot snapshot.png   (headless: xvfb-run pvpython ...)
+#   pvpython view.py --screenshot snapshot.png   (headless: xvfb-run pvpython ...;
+#                     --no-particles, --no-bars leave those out)
 #
 # The opaque 1.2 mm slab hides the particles inside it when the whole mesh
 # is shown; this state shows its mid-plane instead and the particles on top.
@@ -74,6 +75,17 @@ if clouds and show_particles:
     pbar.Title, pbar.ComponentTitle = "particle speed [m/s]", ""
     pbar.WindowLocation = "Upper Left Corner"
 
+# The fluid's colours from the fluid alone (the particles have a map of
+# their own; without this the fluid map could take in their speeds too).
+flut = GetColorTransferFunction("U")
+flut.AutomaticRescaleRangeMode = "Never"
+mid.UpdatePipeline(scene.AnimationTime)
+lo, hi = mid.CellData["U"].GetRange(-1)
+flut.RescaleTransferFunction(lo, hi)
+if "--no-bars" in sys.argv:
+    plane.SetScalarBarVisibility(view, False)
+    if clouds and show_particles:
+        parts.SetScalarBarVisibility(view, False)
 if "--screenshot" in sys.argv:
     view.ViewSize = [1600, 400]
 Render(view)  # the first render resets the camera: set it after
