@@ -21,6 +21,11 @@ fi
 grep -q '^DEM: particles [1-9]' "$case/log.demPimpleFoam" &&
     ok "solver log reports DEM particles each step" ||
     not_ok "solver log reports DEM particles each step" "$(grep '^DEM' "$case/log.demPimpleFoam" | tail -3)"
+# The run had OpenFOAM's floating-point traps on (its default, FOAM_SIGFPE):
+# the DEM ran inside them (it masks them for its own work, fp_env.rs).
+grep -q "Floating point exception trapping enabled" "$case/log.demPimpleFoam" &&
+    ok "the coupled run ran with OpenFOAM's floating-point traps on" ||
+    not_ok "the coupled run ran with OpenFOAM's floating-point traps on" "$(grep -i fpe "$case/log.demPimpleFoam" | head -2)"
 
 run_in "$case" postProcess -func writeCellVolumes -time 0.02 ||
     not_ok "postProcess writeCellVolumes" "$(tail -5 "$case/log.postProcess")"
