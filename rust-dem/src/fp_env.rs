@@ -62,6 +62,7 @@ mod imp {
     }
 
     /// True when every exception is masked in `s`.
+    #[cfg(test)]
     pub fn all_masked(s: State) -> bool {
         s.mxcsr & SSE_MASKS == SSE_MASKS && s.x87 & X87_MASKS == X87_MASKS
     }
@@ -78,6 +79,7 @@ mod imp {
     pub fn masked(s: State) -> State {
         s
     }
+    #[cfg(test)]
     pub fn all_masked(_: State) -> bool {
         true
     }
@@ -115,14 +117,14 @@ pub fn mask_this_thread() {
     imp::set(imp::masked(imp::get()));
 }
 
-/// True when no floating-point exception is trapped on this thread.
-pub fn traps_masked() -> bool {
-    imp::all_masked(imp::get())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// True when no floating-point exception is trapped on this thread.
+    fn traps_masked() -> bool {
+        imp::all_masked(imp::get())
+    }
 
     #[test]
     fn masked_restores_the_previous_state() {

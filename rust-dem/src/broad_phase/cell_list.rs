@@ -349,7 +349,7 @@ mod tests {
         let pos: Vec<Vec3> = (0..3000).map(|_| Vec3::new(rng.uniform(), rng.uniform(), 0.16 * rng.uniform())).collect();
         let cut = 0.05;
         // A filter that drops some pairs, as the neighbour list's does.
-        let keep = |i: u32, j: u32, d2: f64| d2 < cut * cut && (i + j) % 5 != 0;
+        let keep = |i: u32, j: u32, d2: f64| d2 < cut * cut && !(i + j).is_multiple_of(5);
         let (mut start, mut pj) = (Vec::new(), Vec::new());
         CellList::default().rows(&pos, cut, &per, keep, &mut start, &mut pj);
         let mut want_start = vec![0u32];
