@@ -52,6 +52,46 @@ pub struct PairScratch {
     /// beta (u_p - U_cell), the drag the interpolated velocity adds to the
     /// cell's implicit part), summed into the cells by the world.
     pub exchange: Vec<(f64, Vec3)>,
+    /// Per particle: its centre and its reach within the step (radius plus
+    /// the distance its speed covers in it), packed in one 32-byte entry so
+    /// that the many candidates of the list that cannot touch are passed
+    /// over reading one array (see [`may_touch`]).
+    pub reach: Vec<[f64; 4]>,
+}
+
+/// Relative margin of the candidate filter [`may_touch`]: its bound on the
+/// distance a pair can close within a step is exceeded by the exact test's
+/// by far more than round-off, so it never passes over a pair the exact
+/// test would keep.
+const REACH_MARGIN: f64 = 1e-6;
+
+/// The packed entry of [`may_touch`] of a particle at `x` of radius `r`
+/// moving at `v` over a step `h` (0: touching now only).
+#[inline(always)]
+fn reach_entry(x: &Vec3, r: f64, v: &Vec3, h: f64) -> [f64; 4] {
+    [x.x, x.y, x.z, r + v.norm() * h]
+}
+
+/// Can the pair of packed entries `a`, `b` (centre, reach) touch within
+/// the step? False only when their shortest separation exceeds the sum of
+/// their reaches: then the exact test (`narrow_phase::pair::geometry`, or
+/// `geometry_ahead`, whose closing speed along the centre line is at most
+/// |v_i| + |v_j|) rejects the pair too.
+#[inline(always)]
+fn may_touch(per: &Periodicity, a: &[f64; 4], b: &[f64; 4]) -> bool {
+    let mut d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    for (k, dk) in d.iter_mut().enumerate() {
+        if per.axes[k] {
+            let l = per.len[k];
+            if *dk > 0.5 * l {
+                *dk -= l;
+            } else if *dk < -0.5 * l {
+                *dk += l;
+            }
+        }
+    }
+    let reach = (a[3] + b[3]) * (1.0 + REACH_MARGIN);
+    d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach
 }
 
 /// Pairs or particles per parallel task: large enough that the task
@@ -153,6 +193,10 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
     debug_assert_eq!(p.disp.len(), n, "position corrections out of step with the particles");
     // Pairs that meet within the step are found only when sub-cycled.
     let ahead = inp.laws.pair.integration == crate::contact::NormalIntegration::Subcycled && inp.dt > 0.0;
+    let h_ahead = if ahead { inp.dt } else { 0.0 };
+    scratch.reach.clear();
+    scratch.reach.par_extend(p.pos.par_iter().zip(p.radius.par_iter()).zip(p.vel.par_iter()).with_min_len(CHUNK).map(|((x, &r), v)| reach_entry(x, r, v, h_ahead)));
+    let reach = &scratch.reach;
 
     // Split the pair arrays at the particle-chunk boundaries: the task of
     // particles [c CHUNK, (c + 1) CHUNK) owns their pairs (CSR by the smaller index).
@@ -196,8 +240,11 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                 for k in start[i] as usize..start[i + 1] as usize {
                     let (h, o) = (&mut hist[k - k0], &mut out[k - k0]);
                     let j = pj[k] as usize;
-                    let g = if ahead {
-                        narrow_phase::pair::geometry_ahead(&kin, inp.per, i, j, dt, h.sub.is_some_and(|s| s.lag != 0.0))
+                    let settling = h.sub.is_some_and(|s| s.lag != 0.0);
+                    let g = if !settling && !may_touch(inp.per, &reach[i], &reach[j]) {
+                        None
+                    } else if ahead {
+                        narrow_phase::pair::geometry_ahead(&kin, inp.per, i, j, dt, settling)
                     } else {
                         narrow_phase::pair::geometry(&kin, inp.per, i, j)
                     };
@@ -380,4 +427,51 @@ fn wall_contacts<const COH: bool, const ROLL: bool>(
         }
     }
     WallOut { contacts: n_contacts, max_overlap_ratio: ratio, damping, max_contact_damping: max_d }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// The candidate filter never passes over a pair that the exact tests
+    /// keep: random pairs across the periodic seam and around the contact
+    /// distance, at rest and approaching, with and without the step ahead.
+    #[test]
+    fn may_touch_keeps_every_pair_the_exact_tests_keep() {
+        let per = Periodicity { lo: Vec3::zeros(), len: Vec3::new(0.2, 0.022, 1.2e-3), axes: [false, false, true] };
+        let mut rng = SplitMix64::new(7);
+        let (mut kept, mut passed_over) = (0usize, 0usize);
+        for _ in 0..200_000 {
+            let r = [rng.range(1e-4, 2e-4), rng.range(1e-4, 2e-4)];
+            let xi = Vec3::new(rng.range(0.05, 0.06), rng.range(0.01, 0.011), rng.range(0.0, 1.2e-3));
+            // A separation up to twice the contact distance plus what 3 m/s covers in a step.
+            let dir = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)).normalize();
+            let dist = (r[0] + r[1]) * rng.range(0.5, 1.3);
+            let mut xj = xi + dir * dist;
+            per.wrap(&mut xj);
+            let pos = [xi, xj];
+            let vel = [
+                Vec3::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0), rng.range(-3.0, 3.0)),
+                Vec3::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0), rng.range(-3.0, 3.0)),
+            ];
+            let omega = [Vec3::zeros(), Vec3::zeros()];
+            let mass = [1e-8, 2e-8];
+            let kin = Kinematics { pos: &pos, vel: &vel, omega: &omega, radius: &r, mass: &mass };
+            for h in [0.0, 2e-5] {
+                let pack = |k: usize| reach_entry(&pos[k], r[k], &vel[k], h);
+                let exact = if h > 0.0 {
+                    narrow_phase::pair::geometry_ahead(&kin, &per, 0, 1, h, false).is_some()
+                } else {
+                    narrow_phase::pair::geometry(&kin, &per, 0, 1).is_some()
+                };
+                let filter = may_touch(&per, &pack(0), &pack(1));
+                assert!(filter || !exact, "passed over a pair the exact test keeps: {pos:?} {vel:?} {r:?} h {h}");
+                kept += exact as usize;
+                passed_over += !filter as usize;
+            }
+        }
+        // Both outcomes occur, so the check above saw pairs on both sides.
+        assert!(kept > 50_000 && passed_over > 50_000, "kept {kept}, passed over {passed_over}");
+    }
 }
