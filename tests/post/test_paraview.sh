@@ -73,10 +73,19 @@ fi
 # it with the README's first recipe).
 if command -v xvfb-run >/dev/null 2>&1; then
     cp "$REPO/tutorials/orificePlug2D/view.py" "$case/"
+    rendered=1
     for what in with no; do
         flag=$([ $what = no ] && echo --no-particles)
-        (cd "$case" && xvfb-run -a -s "-screen 0 2000x1000x24" pvpython view.py --screenshot "$SCRATCH/view-$what.png" --no-bars $flag \
-            > "$SCRATCH/view-$what.log" 2>&1)
+        # pvpython under a fresh Xvfb aborts now and then on a loaded
+        # machine (SIGABRT before the first frame, seen once in 360 CI
+        # checks): a failed render is tried once more, and a render that
+        # fails twice is reported as such, not as a picture that differs.
+        for attempt in 1 2; do
+            rm -f "$SCRATCH/view-$what.png"
+            (cd "$case" && xvfb-run -a -s "-screen 0 2000x1000x24" pvpython view.py --screenshot "$SCRATCH/view-$what.png" --no-bars $flag \
+                > "$SCRATCH/view-$what.log" 2>&1) && [ -s "$SCRATCH/view-$what.png" ] && break
+            [ $attempt = 2 ] && rendered=0
+        done
     done
     cat > "$SCRATCH/compare.py" <<'PY'
 import sys
@@ -108,8 +117,12 @@ print(f"{'ok' if ok else 'not ok'} - the tutorial's ParaView state (view.py) sho
       f"{differ} pixels differ from the picture without them ({n} particles, {a.shape[1]} x {a.shape[0]} px)")
 sys.exit(0 if ok else 1)
 PY
-    pvpython "$SCRATCH/compare.py" "$SCRATCH/view-with.png" "$SCRATCH/view-no.png" "$n_dem" 2> "$SCRATCH/compare.err"
-    [ $? -eq 0 ] || { FAILED=1; tail -n 5 "$SCRATCH"/view-*.log "$SCRATCH/compare.err"; }
+    if [ $rendered = 1 ]; then
+        pvpython "$SCRATCH/compare.py" "$SCRATCH/view-with.png" "$SCRATCH/view-no.png" "$n_dem" 2> "$SCRATCH/compare.err"
+        [ $? -eq 0 ] || { FAILED=1; tail -n 5 "$SCRATCH"/view-*.log "$SCRATCH/compare.err"; }
+    else
+        not_ok "the tutorial's ParaView state (view.py) renders headless (twice failed)" "$(tail -n 8 "$SCRATCH"/view-*.log)"
+    fi
 else
     not_ok "xvfb-run found" "install xvfb (./Allwmake's package step does)"
 fi

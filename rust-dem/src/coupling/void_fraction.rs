@@ -7,6 +7,7 @@ use crate::broad_phase::Periodicity;
 use crate::config::VoidFractionModel;
 use crate::geometry::mesh::{FoamMesh, Location};
 use crate::particles::Particles;
+use rayon::prelude::*;
 
 /// Unit-sphere satellite points of equal volume: two shells at the radii
 /// that split the sphere into equal-volume halves' midpoints, 14 directions
@@ -61,22 +62,38 @@ pub fn solid_volume(
 ) {
     out.clear();
     out.resize(mesh.n_cells(), 0.0);
-    for i in 0..p.len() {
-        let vol = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
-        match model {
-            VoidFractionModel::Centre => out[p.cell[i]] += vol,
-            VoidFractionModel::Divided => {
-                let w = vol / satellites.len() as f64;
-                for s in satellites {
+    let vol = |i: usize| 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
+    match model {
+        VoidFractionModel::Centre => {
+            for i in 0..p.len() {
+                out[p.cell[i]] += vol(i);
+            }
+        }
+        VoidFractionModel::Divided => {
+            // The satellites' cells are found in parallel (the walks are
+            // the cost); the volumes are summed in particle order, so the
+            // sums do not depend on the number of threads.
+            let ns = satellites.len();
+            if ns == 0 {
+                return;
+            }
+            let mut cells = vec![0u32; p.len() * ns];
+            cells.par_chunks_mut(ns).with_min_len(256).enumerate().for_each(|(i, cs)| {
+                for (c, s) in cs.iter_mut().zip(satellites) {
                     let mut x = p.pos[i] + s * p.radius[i];
                     per.wrap(&mut x);
                     // A satellite beyond a wall stays with the centre's cell, so
                     // the particle's whole volume is always in the field.
-                    let c = match mesh.walk(p.cell[i], &x) {
-                        Location::Cell(c) => c,
-                        Location::Outside { .. } => p.cell[i],
+                    *c = match mesh.walk(p.cell[i], &x) {
+                        Location::Cell(c) => c as u32,
+                        Location::Outside { .. } => p.cell[i] as u32,
                     };
-                    out[c] += w;
+                }
+            });
+            for (i, cs) in cells.chunks(ns).enumerate() {
+                let w = vol(i) / ns as f64;
+                for &c in cs {
+                    out[c as usize] += w;
                 }
             }
         }

@@ -77,21 +77,13 @@ fn reach_entry(x: &Vec3, r: f64, v: &Vec3, h: f64) -> [f64; 4] {
 /// their reaches: then the exact test (`narrow_phase::pair::geometry`, or
 /// `geometry_ahead`, whose closing speed along the centre line is at most
 /// |v_i| + |v_j|) rejects the pair too.
+/// Returns the shortest separation a - b when they can, the one the exact
+/// tests would compute from the same centres.
 #[inline(always)]
-fn may_touch(per: &Periodicity, a: &[f64; 4], b: &[f64; 4]) -> bool {
-    let mut d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    for (k, dk) in d.iter_mut().enumerate() {
-        if per.axes[k] {
-            let l = per.len[k];
-            if *dk > 0.5 * l {
-                *dk -= l;
-            } else if *dk < -0.5 * l {
-                *dk += l;
-            }
-        }
-    }
+fn may_touch(per: &Periodicity, a: &[f64; 4], b: &[f64; 4]) -> Option<Vec3> {
+    let d = per.separation(&Vec3::new(a[0], a[1], a[2]), &Vec3::new(b[0], b[1], b[2]));
     let reach = (a[3] + b[3]) * (1.0 + REACH_MARGIN);
-    d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach
+    (d.norm_squared() < reach * reach).then_some(d)
 }
 
 /// Pairs or particles per parallel task: large enough that the task
@@ -241,12 +233,11 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                     let (h, o) = (&mut hist[k - k0], &mut out[k - k0]);
                     let j = pj[k] as usize;
                     let settling = h.sub.is_some_and(|s| s.lag != 0.0);
-                    let g = if !settling && !may_touch(inp.per, &reach[i], &reach[j]) {
-                        None
-                    } else if ahead {
-                        narrow_phase::pair::geometry_ahead(&kin, inp.per, i, j, dt, settling)
-                    } else {
-                        narrow_phase::pair::geometry(&kin, inp.per, i, j)
+                    let near = if settling { Some(inp.per.separation(&pos[i], &pos[j])) } else { may_touch(inp.per, &reach[i], &reach[j]) };
+                    let g = match near {
+                        None => None,
+                        Some(d) if ahead => narrow_phase::pair::geometry_ahead_at(&kin, i, j, &d, dt, settling),
+                        Some(d) => narrow_phase::pair::geometry_at(&kin, i, j, &d),
                     };
                     let Some(g) = g else {
                         if h.damping >= 0.0 {
@@ -465,7 +456,11 @@ mod tests {
                 } else {
                     narrow_phase::pair::geometry(&kin, &per, 0, 1).is_some()
                 };
-                let filter = may_touch(&per, &pack(0), &pack(1));
+                let near = may_touch(&per, &pack(0), &pack(1));
+                if let Some(d) = near {
+                    assert_eq!(d, per.separation(&pos[0], &pos[1]), "the filter's separation is the exact tests' one");
+                }
+                let filter = near.is_some();
                 assert!(filter || !exact, "passed over a pair the exact test keeps: {pos:?} {vel:?} {r:?} h {h}");
                 kept += exact as usize;
                 passed_over += !filter as usize;

@@ -10,14 +10,19 @@ use crate::contact::ContactGeometry;
 /// shortest under the periodic images.
 #[inline(always)]
 pub fn geometry(k: &Kinematics<'_>, per: &Periodicity, i: usize, j: usize) -> Option<ContactGeometry> {
-    let d = per.separation(&k.pos[i], &k.pos[j]);
+    geometry_at(k, i, j, &per.separation(&k.pos[i], &k.pos[j]))
+}
+
+/// As [`geometry`], given the shortest separation `d` = x_i - x_j.
+#[inline(always)]
+pub fn geometry_at(k: &Kinematics<'_>, i: usize, j: usize, d: &Vec3) -> Option<ContactGeometry> {
     let (ri, rj) = (k.radius[i], k.radius[j]);
     let dist2 = d.norm_squared();
     let reach = ri + rj;
     if dist2 >= reach * reach {
         return None;
     }
-    Some(at(k, i, j, &d, dist2))
+    Some(at(k, i, j, d, dist2))
 }
 
 /// The geometry of pair (i, j) at separation `d` (|d|^2 = `dist2`).
@@ -49,13 +54,18 @@ fn at(k: &Kinematics<'_>, i: usize, j: usize, d: &Vec3, dist2: f64) -> ContactGe
 /// contact.
 #[inline(always)]
 pub fn geometry_ahead(k: &Kinematics<'_>, per: &Periodicity, i: usize, j: usize, h: f64, apart: bool) -> Option<ContactGeometry> {
-    let d = per.separation(&k.pos[i], &k.pos[j]);
+    geometry_ahead_at(k, i, j, &per.separation(&k.pos[i], &k.pos[j]), h, apart)
+}
+
+/// As [`geometry_ahead`], given the shortest separation `d` = x_i - x_j.
+#[inline(always)]
+pub fn geometry_ahead_at(k: &Kinematics<'_>, i: usize, j: usize, d: &Vec3, h: f64, apart: bool) -> Option<ContactGeometry> {
     let reach = k.radius[i] + k.radius[j];
     let dist2 = d.norm_squared();
     let vel = k.vel;
     if dist2 >= reach * reach && !apart {
         // Apart: closing along the centre line fast enough to touch in h?
-        let closing = -(vel[i] - vel[j]).dot(&d);
+        let closing = -(vel[i] - vel[j]).dot(d);
         if closing <= 0.0 {
             return None;
         }
@@ -64,5 +74,5 @@ pub fn geometry_ahead(k: &Kinematics<'_>, per: &Periodicity, i: usize, j: usize,
             return None;
         }
     }
-    Some(at(k, i, j, &d, dist2))
+    Some(at(k, i, j, d, dist2))
 }
