@@ -644,7 +644,6 @@ impl World {
                 break;
             }
         }
-        self.contacts.refresh_walls(&self.particles.pos, &self.particles.radius, &geo.walls, skin, &geo.per);
         let t0 = lap(&mut self.timers.neighbour_list, t0);
         let inp = ForceInputs {
             centres: &geo.mesh.cell_centres,

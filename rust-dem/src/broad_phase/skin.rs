@@ -35,18 +35,13 @@ pub const MAX_RATIO: f64 = 8.0;
 pub const MIN_STEPS: f64 = 10.0;
 
 /// The skin of each particle [m] for velocities `vel` [m/s], shared skin
-/// `skin` [m] and DEM step `h` [s]. Speeds are taken relative to the
-/// common velocity v_c, the median of the velocities per axis (zero in a
-/// bed with most particles at rest; the bulk velocity of a bed carried
-/// along, whose list follows its common motion: NeighbourList::needs_rebuild).
-/// With the reference speed v_r the larger of the speed v_q of the
-/// SHARED_QUANTILE and skin / (2 MIN_STEPS h), a particle faster than v_r
-/// gets `skin` |v - v_c| / v_r (at most MAX_RATIO `skin`), so that it
-/// crosses half its skin no sooner than a particle at v_r crosses half the
-/// shared one; every other particle gets `skin`.
+/// `skin` [m] and DEM step `h` [s]: with the reference speed v_r the larger
+/// of the speed v_q of the SHARED_QUANTILE and skin / (2 MIN_STEPS h), a
+/// particle faster than v_r gets `skin` |v| / v_r (at most MAX_RATIO
+/// `skin`), so that it crosses half its skin no sooner than a particle at
+/// v_r crosses half the shared one; every other particle gets `skin`.
 pub fn particle_skins(vel: &[Vec3], skin: f64, h: f64) -> Vec<f64> {
-    let common = median(vel);
-    let speed: Vec<f64> = vel.iter().map(|v| (v - common).norm()).collect();
+    let speed: Vec<f64> = vel.iter().map(|v| v.norm()).collect();
     if speed.is_empty() {
         return Vec::new();
     }
@@ -56,21 +51,4 @@ pub fn particle_skins(vel: &[Vec3], skin: f64, h: f64) -> Vec<f64> {
     let v_r = v_q.max(skin / (2.0 * MIN_STEPS * h));
     let cap = MAX_RATIO * skin;
     speed.iter().map(|&v| if v > v_r { (skin * (v / v_r)).min(cap) } else { skin }).collect()
-}
-
-/// The median of `v` per axis (the lower middle of an even count; zero for
-/// none): exact, and the same whatever the order of `v`.
-pub fn median(v: &[Vec3]) -> Vec3 {
-    if v.is_empty() {
-        return Vec3::zeros();
-    }
-    let k = (v.len() - 1) / 2;
-    let mut m = Vec3::zeros();
-    let mut c: Vec<f64> = Vec::with_capacity(v.len());
-    for a in 0..3 {
-        c.clear();
-        c.extend(v.iter().map(|x| x[a]));
-        m[a] = *c.select_nth_unstable_by(k, |p, q| p.total_cmp(q)).1;
-    }
-    m
 }

@@ -81,10 +81,6 @@ pub struct NeighbourList {
     x_build: Vec<Vec3>,
     /// Skin of each particle at the last build [m].
     skins: Vec<f64>,
-    /// Where each particle's wall candidates were found [m]: at the build,
-    /// or later when it alone had moved half its skin from there
-    /// ([`Self::refresh_walls`]).
-    x_walls: Vec<Vec3>,
     /// False when the list must be rebuilt (particles added, removed, read).
     pub valid: bool,
     /// Histories read from a restart, applied at the next build.
@@ -101,69 +97,15 @@ pub struct NeighbourList {
 }
 
 impl NeighbourList {
-    /// True when the pair list may miss a contact: no common displacement
-    /// `c` keeps every particle within half its skin of its build position
-    /// moved by `c`. A pair left out at the build was at least r_i + r_j +
-    /// (s_i + s_j) / 2 apart, and the two have since moved apart by at most
-    /// |d_i - c| + |d_j - c| relative to each other (d: the displacements),
-    /// so while each |d_i - c| <= s_i / 2 they do not touch. Two `c` are
-    /// tried: none (the particles' own displacements), and the middle of the
-    /// range of the shared-skin particles' displacements, per axis: a bed or
-    /// a plug carried along as a whole (a slurry in a pipe, the flowing scene
-    /// of `bench/run`) then keeps its list. Both are exact, and independent
-    /// of the number of threads. The wall candidates are per particle and
-    /// follow the particles' own displacements: [`Self::refresh_walls`].
+    /// True when some particle moved more than half its skin since the build.
     pub fn needs_rebuild(&self, pos: &[Vec3], per: &Periodicity) -> bool {
         if !self.valid || self.x_build.len() != pos.len() {
             return true;
         }
-        let within = |c: Vec3| {
-            pos.par_iter().zip(self.x_build.par_iter()).zip(self.skins.par_iter()).with_min_len(4096).all(|((x, x0), &s)| {
-                let half = 0.5 * s;
-                (per.separation(x, x0) - c).norm_squared() <= half * half
-            })
-        };
-        if within(Vec3::zeros()) {
-            return false;
-        }
-        let shared = self.skins.par_iter().cloned().reduce(|| f64::INFINITY, f64::min);
-        let (lo, hi) = pos
-            .par_iter()
-            .zip(self.x_build.par_iter())
-            .zip(self.skins.par_iter())
-            .with_min_len(4096)
-            .filter(|(_, s)| **s == shared)
-            .map(|((x, x0), _)| {
-                let d = per.separation(x, x0);
-                (d, d)
-            })
-            .reduce(|| (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)), |a, b| (a.0.inf(&b.0), a.1.sup(&b.1)));
-        if !lo.iter().all(|v| v.is_finite()) || !hi.iter().all(|v| v.is_finite()) {
-            return true;
-        }
-        !within((lo + hi) * 0.5)
-    }
-
-    /// Find again the wall candidates of every particle that has moved more
-    /// than half its skin from where its candidates were found (the pair
-    /// list may still hold, [`Self::needs_rebuild`]). Slots keep their
-    /// histories; their order is the increasing triangle index, as at a build.
-    pub fn refresh_walls(&mut self, pos: &[Vec3], radius: &[f64], walls: &Walls, skin: f64, per: &Periodicity) {
-        if !self.valid || self.x_walls.len() != pos.len() || walls.triangles.is_empty() {
-            return;
-        }
-        let skins = &self.skins;
-        self.walls.par_iter_mut().zip(self.x_walls.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (slots, xw))| {
-            let half = 0.5 * skins[i];
-            if per.separation(&pos[i], xw).norm_squared() <= half * half {
-                return;
-            }
-            let old = std::mem::take(slots);
-            *slots = wall_slots(walls, &pos[i], radius[i], skins[i], skin, |t| {
-                old.iter().find(|w| w.tri == t && w.hist.damping >= 0.0).map_or_else(History::default, |w| w.hist)
-            });
-            *xw = pos[i];
-        });
+        pos.par_iter().zip(self.x_build.par_iter()).zip(self.skins.par_iter()).with_min_len(4096).any(|((x, x0), &s)| {
+            let half = 0.5 * s;
+            per.separation(x, x0).norm_squared() > half * half
+        })
     }
 
     /// Histories of the contacts active now, by key.
@@ -361,40 +303,34 @@ impl NeighbourList {
         self.walls = (0..n)
             .into_par_iter()
             .map(|i| {
-                wall_slots(walls, &bp[i], rad[i], sk[i], skin, |t| match &old {
-                    Some(o) => o.wall(order[i], t),
-                    None => known.get(&(id[i], WALL | u64::from(t))).copied().unwrap_or_default(),
-                })
+                let x = bp[i];
+                let reach = rad[i] + sk[i];
+                let mut slots = Vec::new();
+                let mut near = Vec::new();
+                let candidates = if sk[i] > skin {
+                    walls.candidates_within(&x, reach, &mut near);
+                    &near[..]
+                } else {
+                    walls.candidates(&x)
+                };
+                for &t in candidates {
+                    if (x - walls.triangles[t].closest_point(&x)).norm_squared() < reach * reach {
+                        let hist = match &old {
+                            Some(o) => o.wall(order[i], t as u32),
+                            None => known.get(&(id[i], WALL | t as u64)).copied().unwrap_or_default(),
+                        };
+                        slots.push(WallSlot { tri: t as u32, hist, closest: Vec3::zeros(), overlap: 0.0, interior: false });
+                    }
+                }
+                slots
             })
             .collect();
-        self.x_walls.clone_from(&build_pos);
         self.x_build = build_pos;
         self.skins = build_skins;
         self.valid = true;
         self.builds += 1;
         restored
     }
-}
-
-/// The wall slots of a particle at `x` of radius `r` and skin `s` (the
-/// shared skin `skin` or longer): the triangles within r + s, in increasing
-/// index, each with the history `hist` gives it.
-fn wall_slots(walls: &Walls, x: &Vec3, r: f64, s: f64, skin: f64, hist: impl Fn(u32) -> History) -> Vec<WallSlot> {
-    let reach = r + s;
-    let mut slots = Vec::new();
-    let mut near = Vec::new();
-    let candidates = if s > skin {
-        walls.candidates_within(x, reach, &mut near);
-        &near[..]
-    } else {
-        walls.candidates(x)
-    };
-    for &t in candidates {
-        if (x - walls.triangles[t].closest_point(x)).norm_squared() < reach * reach {
-            slots.push(WallSlot { tri: t as u32, hist: hist(t as u32), closest: Vec3::zeros(), overlap: 0.0, interior: false });
-        }
-    }
-    slots
 }
 
 /// Merge the pairs `extra` (sorted, i < j, none of them in the rows) into
