@@ -685,16 +685,15 @@ impl Settings {
     }
 }
 
-
-/// Most DEM threads per core of the machine (more only slows a run down,
-/// and a typo such as 1e12 would never start).
 /// Default Verlet skin in particle diameters. Measured on the flagship's
 /// plugging state at t = 4.5 s (17,500 particles, 2 DEM threads, 0.02 s):
 /// the DEM calls took 12.2 s at half a diameter, 10.6 s at 0.3 and 9.7-10.2
 /// s at 0.25, and 0.3 is as fast as 0.25 on the lattice deposits of
-/// `bench/coupled` (docs/performance.md, "The default skin").
+/// `bench/coupled` (docs/performance.md, "The candidate filter and the default skin").
 const DEFAULT_SKIN_DIAMETERS: f64 = 0.3;
 
+/// Most DEM threads per core of the machine (more only slows a run down,
+/// and a typo such as 1e12 would never start).
 const MAX_THREADS_PER_CORE: i64 = 8;
 
 /// Read the gravitational acceleration from `constant/g` of an OpenFOAM case.

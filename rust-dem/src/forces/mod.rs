@@ -77,6 +77,7 @@ fn reach_entry(x: &Vec3, r: f64, v: &Vec3, h: f64) -> [f64; 4] {
 /// their reaches: then the exact test (`narrow_phase::pair::geometry`, or
 /// `geometry_ahead`, whose closing speed along the centre line is at most
 /// |v_i| + |v_j|) rejects the pair too.
+///
 /// Returns the shortest separation a - b when they can, the one the exact
 /// tests would compute from the same centres.
 #[inline(always)]
@@ -436,7 +437,8 @@ mod tests {
         for _ in 0..200_000 {
             let r = [rng.range(1e-4, 2e-4), rng.range(1e-4, 2e-4)];
             let xi = Vec3::new(rng.range(0.05, 0.06), rng.range(0.01, 0.011), rng.range(0.0, 1.2e-3));
-            // A separation up to twice the contact distance plus what 3 m/s covers in a step.
+            // Centres 0.5 to 1.3 contact distances apart, velocities up to 3 m/s per
+            // component: over a 2e-5 s step the approaching ones can close the gap.
             let dir = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)).normalize();
             let dist = (r[0] + r[1]) * rng.range(0.5, 1.3);
             let mut xj = xi + dir * dist;
