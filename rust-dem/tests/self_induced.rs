@@ -138,21 +138,34 @@ fn the_correction_is_the_history_times_the_kernel() {
     std::fs::remove_dir_all(dir).ok();
 }
 
+/// A world with the kernel `k` and one particle moving slowly in the
+/// flow, after `steps` CFD steps (its wake history is then `steps` long).
+fn moving_particle(k: &std::path::Path, steps: usize) -> World {
+    let mut w = world(Some(k));
+    w.add_particle(Vec3::new(1.5e-3, 1.5e-3, 6e-4), Vec3::new(0.01, 0.0, 0.0)).unwrap();
+    for _ in 0..steps {
+        flow(&mut w);
+        w.evolve(5e-4).unwrap();
+    }
+    w
+}
+
+/// Write the restart state of `w` into `dir`/state.
+fn save(dir: &std::path::Path, w: &World) -> std::path::PathBuf {
+    let saved = dir.join("state");
+    std::fs::create_dir_all(&saved).unwrap();
+    state::write_state(w, &saved).unwrap();
+    saved
+}
+
 /// The wake history is in the restart state: a world read back from it
 /// continues with the same self-induced velocity and forces (bit for bit).
 #[test]
 fn a_restart_keeps_the_wake() {
     let dir = scratch("restart");
     let k = write_kernel(&dir, 2e5, 3e4);
-    let mut a = world(Some(&k));
-    a.add_particle(Vec3::new(1.5e-3, 1.5e-3, 6e-4), Vec3::new(0.01, 0.0, 0.0)).unwrap();
-    for _ in 0..10 {
-        flow(&mut a);
-        a.evolve(5e-4).unwrap();
-    }
-    let saved = dir.join("state");
-    std::fs::create_dir_all(&saved).unwrap();
-    state::write_state(&a, &saved).unwrap();
+    let mut a = moving_particle(&k, 10);
+    let saved = save(&dir, &a);
     let mut b = world(Some(&k));
     state::read_state(&mut b, &saved).unwrap();
     assert_eq!(a.particles.wake[0].blocks, b.particles.wake[0].blocks);
@@ -218,16 +231,9 @@ fn a_missing_or_old_kernel_is_refused() {
 fn a_state_with_a_bad_wake_is_refused() {
     let dir = scratch("badwake");
     let k = write_kernel(&dir, 2e5, 3e4);
-    let mut a = world(Some(&k));
-    a.add_particle(Vec3::new(1.5e-3, 1.5e-3, 6e-4), Vec3::new(0.01, 0.0, 0.0)).unwrap();
-    for _ in 0..3 {
-        flow(&mut a);
-        a.evolve(5e-4).unwrap();
-    }
+    let mut a = moving_particle(&k, 3);
     a.particles.wake[0].blocks[0].cell = 999;
-    let saved = dir.join("state");
-    std::fs::create_dir_all(&saved).unwrap();
-    state::write_state(&a, &saved).unwrap();
+    let saved = save(&dir, &a);
     let mut b = world(Some(&k));
     let e = state::read_state(&mut b, &saved).unwrap_err().to_string();
     assert!(e.contains("particle 0") && e.contains("wake"), "{e}");
