@@ -17,9 +17,14 @@
 #include <cstdlib>
 #include <vector>
 #include <chrono>
+#include <atomic>
+#include <chrono>
 #include <iomanip>
+#include <mutex>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 // * * * * * * * * * * * * * Private Member Functions  * * * * * * * * * * * //
 
@@ -54,17 +59,49 @@ Foam::fileName executableDir()
 }
 
 //- The DEM library's messages, printed as OpenFOAM prints its own:
-//  warnings through Warning, notes through Info. The library calls this one
-//  message at a time, while the solver waits inside a DEM call.
-extern "C" void demLogMessage(int32_t level, const char* message, void*)
+//  warnings through Warning, notes through Info.
+void printDemMessage(const int32_t level, const std::string& message)
 {
     if (level == 1)
     {
-        Foam::Warning<< "rust-dem: " << message << Foam::endl;
+        Foam::Warning<< "rust-dem: " << message.c_str() << Foam::endl;
     }
     else
     {
-        Foam::Info<< "rust-dem: " << message << Foam::endl;
+        Foam::Info<< "rust-dem: " << message.c_str() << Foam::endl;
+    }
+}
+
+//- While a DEM step runs on its own thread (concurrentDem), its messages
+//  wait here: OpenFOAM's streams belong to the fluid's thread. The fluid
+//  prints them when the step is done (flushDemMessages).
+std::atomic<bool> deferDemMessages(false);
+std::mutex deferredMutex;
+std::vector<std::pair<int32_t, std::string>> deferredMessages;
+
+//- The library calls this one message at a time, from the thread of the
+//  DEM call.
+extern "C" void demLogMessage(int32_t level, const char* message, void*)
+{
+    if (deferDemMessages.load())
+    {
+        std::lock_guard<std::mutex> lock(deferredMutex);
+        deferredMessages.emplace_back(level, message);
+        return;
+    }
+    printDemMessage(level, message);
+}
+
+void flushDemMessages()
+{
+    std::vector<std::pair<int32_t, std::string>> messages;
+    {
+        std::lock_guard<std::mutex> lock(deferredMutex);
+        messages.swap(deferredMessages);
+    }
+    for (const auto& m : messages)
+    {
+        printDemMessage(m.first, m.second);
     }
 }
 
@@ -261,17 +298,36 @@ void Foam::demCoupling::sendMesh()
 
 void Foam::demCoupling::fetchExchange(const alphaUpdate update)
 {
+    fetchExchangeInto(update, voidfraction_, Ksl_, Us_, fExplicit_);
+}
+
+
+void Foam::demCoupling::fetchExchangeInto
+(
+    const alphaUpdate update,
+    volScalarField& alphaField,
+    volScalarField& KslField,
+    volVectorField& UsField,
+    volVectorField& fExplicitField
+)
+{
     fpeGuard guard;
     scalarField alphaDem(mesh_.nCells());
     RdemExchange ex;
     ex.voidfraction = alphaDem.data();
-    ex.ksl = Ksl_.primitiveFieldRef().data();
-    ex.us = reinterpret_cast<double*>(Us_.primitiveFieldRef().data());
-    ex.f_explicit = reinterpret_cast<double*>(fExplicit_.primitiveFieldRef().data());
+    ex.ksl = KslField.primitiveFieldRef().data();
+    ex.us = reinterpret_cast<double*>(UsField.primitiveFieldRef().data());
+    ex.f_explicit =
+        reinterpret_cast<double*>(fExplicitField.primitiveFieldRef().data());
     ex.n_cells = mesh_.nCells();
     check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
 
-    scalarField& alpha = voidfraction_.primitiveFieldRef();
+    scalarField& alpha = alphaField.primitiveFieldRef();
+    if (&alphaField != &voidfraction_ && update != alphaUpdate::keep)
+    {
+        // The step's field filtered from the one the fluid uses now
+        alpha = voidfraction_.primitiveField();
+    }
     if (update == alphaUpdate::filter && alphaTime_ > 0)
     {
         // Exponential time filter of the void fraction over alphaTime_:
@@ -288,10 +344,66 @@ void Foam::demCoupling::fetchExchange(const alphaUpdate update)
         alpha = alphaDem;
     }
 
-    voidfraction_.correctBoundaryConditions();
-    Ksl_.correctBoundaryConditions();
-    Us_.correctBoundaryConditions();
-    fExplicit_.correctBoundaryConditions();
+    alphaField.correctBoundaryConditions();
+    KslField.correctBoundaryConditions();
+    UsField.correctBoundaryConditions();
+    fExplicitField.correctBoundaryConditions();
+}
+
+
+void Foam::demCoupling::createNextFields
+(
+    const scalarField& KslRead,
+    const vectorField& UsRead,
+    const vectorField& fExplicitRead
+)
+{
+    const word t = mesh_.time().timeName();
+    auto io = [&](const word& name)
+    {
+        return IOobject
+        (
+            name, t, mesh_, IOobject::READ_IF_PRESENT, IOobject::AUTO_WRITE
+        );
+    };
+    auto written = [&](const word& name, const bool vector)
+    {
+        IOobject field(name, t, mesh_, IOobject::MUST_READ);
+        return
+            vector
+          ? field.typeHeaderOk<volVectorField>(true)
+          : field.typeHeaderOk<volScalarField>(true);
+    };
+    const bool restart =
+        written("voidfractionNext", false) && written("KslNext", false)
+     && written("UsNext", true) && written("fExplicitNext", true);
+
+    // Read when all four are there (a concurrent run wrote them); else the
+    // fields this run starts with: the void fraction as set above and the
+    // exchange fields as read (what the DEM's last step gave the fluid)
+    voidfractionNext_.reset(new volScalarField(io("voidfractionNext"), voidfraction_));
+    KslNext_.reset(new volScalarField(io("KslNext"), Ksl_));
+    UsNext_.reset(new volVectorField(io("UsNext"), Us_));
+    fExplicitNext_.reset(new volVectorField(io("fExplicitNext"), fExplicit_));
+    if (restart)
+    {
+        // The copy constructor with READ_IF_PRESENT does not read: read here
+        voidfractionNext_.reset(new volScalarField(io("voidfractionNext"), mesh_));
+        KslNext_.reset(new volScalarField(io("KslNext"), mesh_));
+        UsNext_.reset(new volVectorField(io("UsNext"), mesh_));
+        fExplicitNext_.reset(new volVectorField(io("fExplicitNext"), mesh_));
+        Info<< "DEM: concurrentDem: the fields for the coming step read from "
+            << t << "/{voidfraction,Ksl,Us,fExplicit}Next" << endl;
+    }
+    else
+    {
+        KslNext_->primitiveFieldRef() = KslRead;
+        UsNext_->primitiveFieldRef() = UsRead;
+        fExplicitNext_->primitiveFieldRef() = fExplicitRead;
+        KslNext_->correctBoundaryConditions();
+        UsNext_->correctBoundaryConditions();
+        fExplicitNext_->correctBoundaryConditions();
+    }
 }
 
 
@@ -448,7 +560,14 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
     Re_(0),
     demTime_(0),
     courant_(0),
-    courantWarned_(false)
+    courantWarned_(false),
+    concurrent_(false),
+    asyncDt_(0),
+    asyncTime_(0),
+    asyncStatus_(RdemOk),
+    asyncCall_(""),
+    asyncSeconds_(0),
+    waitTime_(0)
 {
     loadLibrary();
 
@@ -484,6 +603,7 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
 
     ddtVoidfraction_ =
         couplingDict_.getOrDefault<Switch>("ddtVoidfraction", true);
+    concurrent_ = couplingDict_.getOrDefault<Switch>("concurrentDem", false);
     alphaTime_ =
         couplingDict_.getOrDefault<scalar>("voidFractionTimeAveraging", 0);
     if (alphaTime_ < 0)
@@ -567,12 +687,21 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
             mesh,
             IOobject::MUST_READ
         ).typeHeaderOk<volScalarField>(true);
+    // The exchange fields as read: with concurrentDem, the first step's
+    // fluid takes them when the start time has no fields for the coming step
+    const scalarField KslRead(Ksl_.primitiveField());
+    const vectorField UsRead(Us_.primitiveField());
+    const vectorField fExplicitRead(fExplicit_.primitiveField());
     fetchExchange
     (
         alphaTime_ > 0 && alphaWritten
       ? alphaUpdate::keep
       : alphaUpdate::replace
     );
+    if (concurrent_)
+    {
+        createNextFields(KslRead, UsRead, fExplicitRead);
+    }
 
     RdemStats s;
     check(lib_.world_stats(world_, &s), "rdem_world_stats");
@@ -580,6 +709,12 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
         << s.dem_dt << " s, ddt(voidfraction) "
         << (ddtVoidfraction_ ? "on" : "off") << ", laminar switch "
         << (ReCrit_ > 0 ? "below Re " + Foam::name(ReCrit_) : word("off"))
+        << (
+               concurrent_
+             ? ", concurrentDem on (the DEM of a step runs while the fluid"
+               " solves it with the particles of the step before)"
+             : ""
+           )
         << nl << endl;
 }
 
@@ -588,6 +723,14 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
 
 Foam::demCoupling::~demCoupling()
 {
+    if (worker_.joinable())
+    {
+        // A run that stops between evolve() and finish() (a fatal error in
+        // the fluid): the step in flight must end before the world goes
+        worker_.join();
+        deferDemMessages = false;
+        flushDemMessages();
+    }
     if (world_ && lib_.world_stats)
     {
         // Where the time went: fluid (everything but the DEM calls) and DEM stages.
@@ -604,8 +747,14 @@ Foam::demCoupling::~demCoupling()
                 << s.time_integrate << ", locate " << s.time_locate
                 << ", coupling " << s.time_coupling << ", insertion "
                 << s.time_insertion << ", other " << demTime_ - stages
-                << ") and fluid " << total - demTime_ << " s; "
-                << s.n_builds << " neighbour-list builds" << endl;
+                << ") and fluid " << total - (concurrent_ ? waitTime_ : demTime_)
+                << " s; " << s.n_builds << " neighbour-list builds" << endl;
+            if (concurrent_)
+            {
+                Info<< "concurrentDem: the DEM calls ran beside the fluid;"
+                    << " the fluid waited " << waitTime_ << " s for them"
+                    << endl;
+            }
         }
     }
     if (world_ && lib_.world_destroy)
@@ -653,6 +802,12 @@ void Foam::demCoupling::evolve
         tcurlU = fvc::curl(U);
     }
 
+    if (concurrent_)
+    {
+        launch(U, gradp, rho, nu, tcurlU);
+        return;
+    }
+
     RdemFluid f;
     f.u = reinterpret_cast<const double*>(U.primitiveField().cdata());
     f.grad_p = reinterpret_cast<const double*>(gradp.primitiveField().cdata());
@@ -682,6 +837,127 @@ void Foam::demCoupling::evolve
     fetchExchange(alphaUpdate::filter);
     demTime_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
+    printStep(voidfraction_);
+}
+
+
+void Foam::demCoupling::launch
+(
+    const volVectorField& U,
+    const volVectorField& gradp,
+    const dimensionedScalar& rho,
+    const volScalarField& nu,
+    const tmp<volVectorField>& tcurlU
+)
+{
+    if (worker_.joinable())
+    {
+        FatalErrorInFunction
+            << "concurrentDem: a DEM step is still running (the solver did"
+            << " not call finish() after the fluid solve)" << nl
+            << exit(FatalError);
+    }
+
+    // The fluid of this step takes the DEM's fields of the step before
+    // (the first change of the void fraction in this step, so that its
+    // old-time value, for d(alpha)/dt, is the one of the step before)
+    voidfraction_ == voidfractionNext_();
+    Ksl_ == KslNext_();
+    Us_ == UsNext_();
+    fExplicit_ == fExplicitNext_();
+
+    // The DEM moves the particles in the fluid as it is now: copies, since
+    // the fluid solve changes U meanwhile
+    auto copy = [](const vectorField& from, std::vector<double>& to)
+    {
+        const double* p = reinterpret_cast<const double*>(from.cdata());
+        to.assign(p, p + 3*from.size());
+    };
+    copy(U.primitiveField(), uBuf_);
+    copy(gradp.primitiveField(), gradpBuf_);
+    if (tcurlU.valid())
+    {
+        copy(tcurlU().primitiveField(), curlBuf_);
+    }
+    else
+    {
+        curlBuf_.clear();
+    }
+    asyncFluid_.u = uBuf_.data();
+    asyncFluid_.grad_p = gradpBuf_.data();
+    asyncFluid_.curl_u = tcurlU.valid() ? curlBuf_.data() : nullptr;
+    asyncFluid_.n_cells = mesh_.nCells();
+    asyncFluid_.rho = rho.value();
+    asyncFluid_.nu = gAverage(nu.primitiveField());
+    asyncDt_ = mesh_.time().deltaTValue();
+    asyncTime_ = mesh_.time().value();
+    asyncStatus_ = RdemOk;
+    asyncError_.clear();
+
+    deferDemMessages = true;
+    worker_ = std::thread
+    (
+        [this]()
+        {
+            fpeGuard guard;
+            const auto start = std::chrono::steady_clock::now();
+            asyncCall_ = "rdem_world_evolve";
+            asyncStatus_ = lib_.world_evolve(world_, &asyncFluid_, asyncDt_);
+            if (asyncStatus_ == RdemOk)
+            {
+                asyncCall_ = "rdem_world_set_time";
+                asyncStatus_ = lib_.world_set_time(world_, asyncTime_);
+            }
+            if (asyncStatus_ != RdemOk)
+            {
+                // The library keeps its last error per thread: take it here
+                asyncError_ = lib_.last_error();
+            }
+            asyncSeconds_ =
+                std::chrono::duration<double>
+                (
+                    std::chrono::steady_clock::now() - start
+                ).count();
+        }
+    );
+}
+
+
+void Foam::demCoupling::finish()
+{
+    if (!worker_.joinable())
+    {
+        return;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    worker_.join();
+    waitTime_ +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    deferDemMessages = false;
+    flushDemMessages();
+    demTime_ += asyncSeconds_;
+    if (asyncStatus_ != RdemOk)
+    {
+        FatalErrorInFunction
+            << "DEM (rust-dem) " << asyncCall_ << " failed:" << nl
+            << "    " << asyncError_.c_str() << nl
+            << courantCause().c_str()
+            << exit(FatalError);
+    }
+    fetchExchangeInto
+    (
+        alphaUpdate::filter,
+        voidfractionNext_(),
+        KslNext_(),
+        UsNext_(),
+        fExplicitNext_()
+    );
+    printStep(voidfractionNext_());
+}
+
+
+void Foam::demCoupling::printStep(const volScalarField& alpha) const
+{
     RdemStats s;
     check(lib_.world_stats(world_, &s), "rdem_world_stats");
     Info<< "DEM: particles " << s.n_particles
@@ -693,8 +969,8 @@ void Foam::demCoupling::evolve
     Info<< "), contacts " << s.n_contacts
         << ", sub-steps " << s.n_substeps
         << ", max overlap/r " << s.max_overlap_ratio
-        << ", alpha in [" << gMin(voidfraction_.primitiveField()) << ", "
-        << gMax(voidfraction_.primitiveField()) << "]";
+        << ", alpha in [" << gMin(alpha.primitiveField()) << ", "
+        << gMax(alpha.primitiveField()) << "]";
     if (s.clipped_volume > 0)
     {
         Info<< ", volume clipped at alphaMin " << s.clipped_volume << " m3";

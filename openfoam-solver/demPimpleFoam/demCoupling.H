@@ -45,6 +45,10 @@ SourceFiles
 #include "fvCFD.H"
 #include "rust_dem.h"
 
+#include <string>
+#include <thread>
+#include <vector>
+
 namespace Foam
 {
 
@@ -123,6 +127,35 @@ class demCoupling
         scalar courant_;
         mutable bool courantWarned_;
 
+        //- coupling/concurrentDem: the DEM of a step runs on its own thread
+        //  while the fluid solves that step with the DEM's fields of the
+        //  step before (one CFD step of lag)
+        bool concurrent_;
+
+        //- With concurrentDem: the DEM's fields for the coming step, written
+        //  at write times so that a restart continues exactly
+        autoPtr<volScalarField> voidfractionNext_;
+        autoPtr<volScalarField> KslNext_;
+        autoPtr<volVectorField> UsNext_;
+        autoPtr<volVectorField> fExplicitNext_;
+
+        //- With concurrentDem: the DEM step in flight, the fluid it moves
+        //  in (copies: the fluid solve changes U meanwhile) and its outcome
+        std::thread worker_;
+        std::vector<double> uBuf_;
+        std::vector<double> gradpBuf_;
+        std::vector<double> curlBuf_;
+        RdemFluid asyncFluid_;
+        scalar asyncDt_;
+        scalar asyncTime_;
+        RdemStatus asyncStatus_;
+        const char* asyncCall_;
+        std::string asyncError_;
+        double asyncSeconds_;
+
+        //- With concurrentDem: wall time the fluid waited for the DEM [s]
+        scalar waitTime_;
+
 
     // Private Member Functions
 
@@ -139,6 +172,43 @@ class demCoupling
 
         //- Copy the DEM's coupling fields into voidfraction, Ksl, Us, fExplicit
         void fetchExchange(alphaUpdate update);
+
+        //- The same into the given fields (the void fraction filtered
+        //  from voidfraction's current value)
+        void fetchExchangeInto
+        (
+            alphaUpdate update,
+            volScalarField& alpha,
+            volScalarField& Ksl,
+            volVectorField& Us,
+            volVectorField& fExplicit
+        );
+
+        //- With concurrentDem: the fields for the coming step, read from
+        //  the start time (a concurrent run wrote them) or else the ones
+        //  the run starts with
+        void createNextFields
+        (
+            const scalarField& KslRead,
+            const vectorField& UsRead,
+            const vectorField& fExplicitRead
+        );
+
+        //- The DEM line of the log, after a step (alpha: the DEM's void
+        //  fraction of that step)
+        void printStep(const volScalarField& alpha) const;
+
+        //- With concurrentDem: the fluid of this step takes the DEM's
+        //  fields of the step before, and the particles' step starts on
+        //  its own thread in copies of the current fluid fields
+        void launch
+        (
+            const volVectorField& U,
+            const volVectorField& gradp,
+            const dimensionedScalar& rho,
+            const volScalarField& nu,
+            const tmp<volVectorField>& tcurlU
+        );
         fileName demDir(const word& timeName) const;
 
         //- Stop when the start time has no DEM state but a coupled run
@@ -168,7 +238,10 @@ public:
         //- Advance the particles over the coming time step in the fluid
         //  (U, grad(p)) and update voidfraction, Ksl, Us and fExplicit;
         //  courant: the fluid's largest Courant number (CoNum), named as
-        //  the cause when the DEM fails in an unresolved fluid
+        //  the cause when the DEM fails in an unresolved fluid.
+        //  With concurrentDem: set voidfraction, Ksl, Us and fExplicit to
+        //  the DEM's fields of the step before, start the particles' step
+        //  on its own thread and return; finish() completes it.
         void evolve
         (
             const volVectorField& U,
@@ -187,6 +260,11 @@ public:
             const volScalarField& nu,
             volScalarField* nutPtr
         );
+
+        //- With concurrentDem: wait for the DEM step that evolve() started
+        //  and keep its fields for the coming step (nothing otherwise).
+        //  Call after the fluid solve, before the monitor and the writes.
+        void finish();
 
         //- Write the DEM state at OpenFOAM's write times
         void write() const;

@@ -101,6 +101,10 @@ int main(int argc, char *argv[])
         }
 
         // Mean velocity, pressure drop, deposits, blockage (postProcessing/plugMonitor)
+        // With concurrentDem the particles' step ran beside the fluid
+        // solve: wait for it (nothing to do otherwise)
+        dem.finish();
+
         if (monitor.update(alphaPhi, p, rho))
         {
             runTime.writeAndEnd();

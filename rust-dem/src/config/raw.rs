@@ -362,6 +362,8 @@ pub struct Coupling {
     pub void_fraction_time_averaging: Option<Ranged<NonNegative>>,
     #[expect(dead_code, reason = "read by the solver")]
     pub face_conductance: Option<FaceConductance>,
+    #[expect(dead_code, reason = "read by the solver")]
+    pub concurrent_dem: Option<bool>,
 }
 
 #[derive(Debug, Deserialize)]
