@@ -747,7 +747,7 @@ Foam::demCoupling::~demCoupling()
                 << s.time_integrate << ", locate " << s.time_locate
                 << ", coupling " << s.time_coupling << ", insertion "
                 << s.time_insertion << ", other " << demTime_ - stages
-                << ") and fluid " << total - (concurrent_ ? waitTime_ : demTime_)
+                << ") and fluid " << max(total - (concurrent_ ? waitTime_ : demTime_), 0.0)
                 << " s; " << s.n_builds << " neighbour-list builds" << endl;
             if (concurrent_)
             {
