@@ -4,6 +4,7 @@
 \*---------------------------------------------------------------------------*/
 
 #include "demCoupling.H"
+#include "labelIOList.H"
 #include "dictToJson.H"
 #include "uniformDimensionedFields.H"
 #include "fvc.H"
@@ -246,10 +247,157 @@ void Foam::demCoupling::check(RdemStatus status, const char* call) const
 }
 
 
+void Foam::demCoupling::setUpParallel()
+{
+    // Each processor's cells in the undecomposed mesh: decomposePar's
+    // constant/polyMesh/cellProcAddressing of the processor folder
+    const labelIOList addressing
+    (
+        IOobject
+        (
+            "cellProcAddressing",
+            mesh_.facesInstance(),
+            polyMesh::meshSubDir,
+            mesh_,
+            IOobject::READ_IF_PRESENT,
+            IOobject::NO_WRITE,
+            false
+        )
+    );
+    if (addressing.size() != mesh_.nCells())
+    {
+        FatalErrorInFunction
+            << "A decomposed run needs constant/polyMesh/cellProcAddressing"
+            << " in every processor folder (decomposePar writes it): "
+            << addressing.objectPath() << " has " << addressing.size()
+            << " entries for " << mesh_.nCells() << " cells. Decompose the"
+            << " case with decomposePar." << nl << exit(FatalError);
+    }
+    procCells_.setSize(Pstream::nProcs());
+    procCells_[Pstream::myProcNo()] = addressing;
+    Pstream::gatherList(procCells_);
+
+    if (Pstream::master())
+    {
+        // The undecomposed mesh (the case's constant/polyMesh, which
+        // decomposePar leaves in place), read as a serial run would
+        const bool parRun = Pstream::parRun();
+        Pstream::parRun() = false;
+        globalTime_ = Time::New(mesh_.time().globalPath());
+        globalMesh_.reset
+        (
+            new fvMesh
+            (
+                IOobject
+                (
+                    fvMesh::defaultRegion,
+                    globalTime_->timeName(),
+                    globalTime_(),
+                    IOobject::MUST_READ
+                )
+            )
+        );
+        // The geometry the DEM gets, computed now, in serial
+        globalMesh_->C();
+        globalMesh_->V();
+        Pstream::parRun() = parRun;
+
+        label n = 0;
+        forAll(procCells_, proci)
+        {
+            n += procCells_[proci].size();
+            for (const label celli : procCells_[proci])
+            {
+                if (celli < 0 || celli >= globalMesh_->nCells())
+                {
+                    FatalErrorInFunction
+                        << "processor" << proci << "'s cellProcAddressing"
+                        << " names cell " << celli << ", but the case's"
+                        << " constant/polyMesh has " << globalMesh_->nCells()
+                        << " cells: decompose the case again (decomposePar"
+                        << " -force)" << nl << exit(FatalError);
+                }
+            }
+        }
+        if (n != globalMesh_->nCells())
+        {
+            FatalErrorInFunction
+                << "the processors hold " << n << " cells, the case's"
+                << " constant/polyMesh " << globalMesh_->nCells()
+                << ": decompose the case again (decomposePar -force)" << nl
+                << exit(FatalError);
+        }
+        Info<< "DEM: decomposed run on " << Pstream::nProcs()
+            << " processors: the fluid decomposed, the DEM whole on the"
+            << " master (" << globalMesh_->nCells() << " cells)" << endl;
+    }
+}
+
+
+template<class Type>
+Foam::Field<Type> Foam::demCoupling::gatherCells(const Field<Type>& local) const
+{
+    if (!parallel_)
+    {
+        return local;
+    }
+    List<Field<Type>> parts(Pstream::nProcs());
+    parts[Pstream::myProcNo()] = local;
+    Pstream::gatherList(parts);
+    Field<Type> global;
+    if (Pstream::master())
+    {
+        global.setSize(globalMesh_->nCells());
+        forAll(parts, proci)
+        {
+            const labelList& cells = procCells_[proci];
+            forAll(cells, i)
+            {
+                global[cells[i]] = parts[proci][i];
+            }
+        }
+    }
+    return global;
+}
+
+
+template<class Type>
+void Foam::demCoupling::scatterCells
+(
+    const Field<Type>& global,
+    Field<Type>& local
+) const
+{
+    if (!parallel_)
+    {
+        local = global;
+        return;
+    }
+    // Each processor gets its own cells only (Pstream::scatterList would
+    // send each the whole list)
+    if (Pstream::master())
+    {
+        for (label proci = 1; proci < Pstream::nProcs(); ++proci)
+        {
+            OPstream toProc(Pstream::commsTypes::scheduled, proci);
+            toProc << Field<Type>(global, procCells_[proci]);
+        }
+        local = Field<Type>(global, procCells_[Pstream::masterNo()]);
+    }
+    else
+    {
+        IPstream fromMaster(Pstream::commsTypes::scheduled, Pstream::masterNo());
+        fromMaster >> local;
+    }
+}
+
+
 void Foam::demCoupling::sendMesh()
 {
-    const pointField& pts = mesh_.points();
-    const faceList& faces = mesh_.faces();
+    // The DEM's mesh: the case's, undecomposed in a decomposed run
+    const fvMesh& mesh = parallel_ ? globalMesh_() : mesh_;
+    const pointField& pts = mesh.points();
+    const faceList& faces = mesh.faces();
 
     std::vector<int32_t> offsets(faces.size() + 1, 0);
     std::vector<int32_t> facePoints;
@@ -263,7 +411,7 @@ void Foam::demCoupling::sendMesh()
         offsets[facei + 1] = facePoints.size();
     }
 
-    const polyBoundaryMesh& bm = mesh_.boundaryMesh();
+    const polyBoundaryMesh& bm = mesh.boundaryMesh();
     std::vector<RdemPatch> patches(bm.size());
     forAll(bm, patchi)
     {
@@ -281,12 +429,12 @@ void Foam::demCoupling::sendMesh()
     m.face_offsets = offsets.data();
     m.face_points = facePoints.data();
     m.n_faces = faces.size();
-    m.owner = mesh_.faceOwner().cdata();
-    m.neighbour = mesh_.faceNeighbour().cdata();
-    m.n_internal_faces = mesh_.nInternalFaces();
-    m.cell_centres = reinterpret_cast<const double*>(mesh_.C().primitiveField().cdata());
-    m.cell_volumes = mesh_.V().field().cdata();
-    m.n_cells = mesh_.nCells();
+    m.owner = mesh.faceOwner().cdata();
+    m.neighbour = mesh.faceNeighbour().cdata();
+    m.n_internal_faces = mesh.nInternalFaces();
+    m.cell_centres = reinterpret_cast<const double*>(mesh.C().primitiveField().cdata());
+    m.cell_volumes = mesh.V().field().cdata();
+    m.n_cells = mesh.nCells();
 
     check
     (
@@ -311,16 +459,42 @@ void Foam::demCoupling::fetchExchangeInto
     volVectorField& fExplicitField
 )
 {
-    fpeGuard guard;
     scalarField alphaDem(mesh_.nCells());
-    RdemExchange ex;
-    ex.voidfraction = alphaDem.data();
-    ex.ksl = KslField.primitiveFieldRef().data();
-    ex.us = reinterpret_cast<double*>(UsField.primitiveFieldRef().data());
-    ex.f_explicit =
-        reinterpret_cast<double*>(fExplicitField.primitiveFieldRef().data());
-    ex.n_cells = mesh_.nCells();
-    check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+    if (!parallel_)
+    {
+        fpeGuard guard;
+        RdemExchange ex;
+        ex.voidfraction = alphaDem.data();
+        ex.ksl = KslField.primitiveFieldRef().data();
+        ex.us = reinterpret_cast<double*>(UsField.primitiveFieldRef().data());
+        ex.f_explicit =
+            reinterpret_cast<double*>(fExplicitField.primitiveFieldRef().data());
+        ex.n_cells = mesh_.nCells();
+        check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+    }
+    else
+    {
+        // The master's DEM fills the global fields; each processor takes
+        // its cells
+        const label n = Pstream::master() ? globalMesh_->nCells() : 0;
+        scalarField alphaG(n), KslG(n);
+        vectorField UsG(n), fExplicitG(n);
+        if (Pstream::master())
+        {
+            fpeGuard guard;
+            RdemExchange ex;
+            ex.voidfraction = alphaG.data();
+            ex.ksl = KslG.data();
+            ex.us = reinterpret_cast<double*>(UsG.data());
+            ex.f_explicit = reinterpret_cast<double*>(fExplicitG.data());
+            ex.n_cells = n;
+            check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+        }
+        scatterCells(alphaG, alphaDem);
+        scatterCells(KslG, KslField.primitiveFieldRef());
+        scatterCells(UsG, UsField.primitiveFieldRef());
+        scatterCells(fExplicitG, fExplicitField.primitiveFieldRef());
+    }
 
     scalarField& alpha = alphaField.primitiveFieldRef();
     if (&alphaField != &voidfraction_ && update != alphaUpdate::keep)
@@ -409,7 +583,10 @@ void Foam::demCoupling::createNextFields
 
 Foam::fileName Foam::demCoupling::demDir(const word& timeName) const
 {
-    return mesh_.time().path()/timeName/"dem";
+    // A decomposed run's DEM state lives in the undecomposed case
+    return
+        (parallel_ ? mesh_.time().globalPath() : mesh_.time().path())
+       /timeName/"dem";
 }
 
 
@@ -427,7 +604,11 @@ void Foam::demCoupling::refuseMissingState(const fileName& restartDir) const
             exists(dir/"dem") || isDir(dir/"lagrangian")
          || (isFile(dir/"uniform"/"time") && isFile(dir/"voidfraction"));
     };
-    if (!written(timeDir) || properties_.getOrDefault<Switch>("startEmpty", false))
+    // A decomposed run writes its fields in the processor folders
+    const bool wrote =
+        written(timeDir)
+     || (parallel_ && written(mesh_.time().path()/timeDir.name()));
+    if (!wrote || properties_.getOrDefault<Switch>("startEmpty", false))
     {
         return;
     }
@@ -567,15 +748,20 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
     asyncStatus_(RdemOk),
     asyncCall_(""),
     asyncSeconds_(0),
-    waitTime_(0)
+    waitTime_(0),
+    parallel_(Pstream::parRun()),
+    needsCurl_(false)
 {
-    loadLibrary();
+    if (demHere())
+    {
+        loadLibrary();
+    }
 
     // The DEM checks the whole of demProperties first (the coupling
     // dictionary's keywords too), with the messages of 'rust-dem check'
     {
-        const std::string settings =
-            dictToJson(properties_.filePath())(properties_);
+        // Read on every rank: in a decomposed run the master reads it and
+        // sends it to the others
         const uniformDimensionedVectorField g
         (
             IOobject
@@ -588,22 +774,36 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
                 false
             )
         );
-        check
-        (
-            lib_.world_create_from_settings
+        if (demHere())
+        {
+            const std::string settings =
+                dictToJson(properties_.filePath())(properties_);
+            check
             (
-                mesh.time().path().c_str(),
-                settings.c_str(),
-                reinterpret_cast<const double*>(g.value().cdata()),
-                &world_
-            ),
-            "rdem_world_create_from_settings"
-        );
+                lib_.world_create_from_settings
+                (
+                    (
+                        parallel_ ? mesh.time().globalPath() : mesh.time().path()
+                    ).c_str(),
+                    settings.c_str(),
+                    reinterpret_cast<const double*>(g.value().cdata()),
+                    &world_
+                ),
+                "rdem_world_create_from_settings"
+            );
+        }
     }
 
     ddtVoidfraction_ =
         couplingDict_.getOrDefault<Switch>("ddtVoidfraction", true);
     concurrent_ = couplingDict_.getOrDefault<Switch>("concurrentDem", false);
+    if (concurrent_ && parallel_)
+    {
+        FatalIOErrorInFunction(couplingDict_)
+            << "concurrentDem on is not available in a decomposed run yet:"
+            << " set concurrentDem off, or run without -parallel" << nl
+            << exit(FatalIOError);
+    }
     alphaTime_ =
         couplingDict_.getOrDefault<scalar>("voidFractionTimeAveraging", 0);
     if (alphaTime_ < 0)
@@ -640,7 +840,16 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
         }
     }
 
-    sendMesh();
+    if (parallel_)
+    {
+        setUpParallel();
+    }
+    if (demHere())
+    {
+        sendMesh();
+        needsCurl_ = lib_.world_needs_curl(world_) != 0;
+    }
+    Pstream::scatter(needsCurl_);
 
     // An injection that cannot start before the run ends: no particle would
     // enter, and nothing else would say why.
@@ -660,21 +869,24 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
         }
     }
 
-    const fileName restartDir = demDir(mesh.time().timeName());
-    if (isFile(restartDir/"state.json"))
+    if (demHere())
     {
-        Info<< "DEM: restarting from " << restartDir << endl;
-        check(lib_.world_read(world_, restartDir.c_str()), "rdem_world_read");
+        const fileName restartDir = demDir(mesh.time().timeName());
+        if (isFile(restartDir/"state.json"))
+        {
+            Info<< "DEM: restarting from " << restartDir << endl;
+            check(lib_.world_read(world_, restartDir.c_str()), "rdem_world_read");
+        }
+        else
+        {
+            refuseMissingState(restartDir);
+        }
+        check
+        (
+            lib_.world_set_time(world_, mesh.time().value()),
+            "rdem_world_set_time"
+        );
     }
-    else
-    {
-        refuseMissingState(restartDir);
-    }
-    check
-    (
-        lib_.world_set_time(world_, mesh.time().value()),
-        "rdem_world_set_time"
-    );
 
     // Start from the void fraction of the particles present now (initial
     // particles or a restart), so that d(alpha)/dt has no jump at the first
@@ -703,8 +915,7 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
         createNextFields(KslRead, UsRead, fExplicitRead);
     }
 
-    RdemStats s;
-    check(lib_.world_stats(world_, &s), "rdem_world_stats");
+    const RdemStats s = stats();
     Info<< "DEM: " << s.n_particles << " particles, DEM step "
         << s.dem_dt << " s, ddt(voidfraction) "
         << (ddtVoidfraction_ ? "on" : "off") << ", laminar switch "
@@ -731,7 +942,7 @@ Foam::demCoupling::~demCoupling()
         deferDemMessages = false;
         flushDemMessages();
     }
-    if (world_ && lib_.world_stats)
+    if (world_ && lib_.world_stats && demHere())
     {
         // Where the time went: fluid (everything but the DEM calls) and DEM stages.
         RdemStats s;
@@ -796,7 +1007,7 @@ void Foam::demCoupling::evolve
     // curl(U) only when the DEM needs it (lift on): a force switched off
     // costs nothing.
     tmp<volVectorField> tcurlU;
-    const bool needsCurl = lib_.world_needs_curl(world_) != 0;
+    const bool needsCurl = needsCurl_;
     if (needsCurl)
     {
         tcurlU = fvc::curl(U);
@@ -805,6 +1016,47 @@ void Foam::demCoupling::evolve
     if (concurrent_)
     {
         launch(U, gradp, rho, nu, tcurlU);
+        return;
+    }
+
+    if (parallel_)
+    {
+        // The master's DEM moves the particles in the fluid gathered there
+        const vectorField UG(gatherCells(U.primitiveField()));
+        const vectorField gradpG(gatherCells(gradp.primitiveField()));
+        const vectorField curlG
+        (
+            needsCurl ? gatherCells(tcurlU().primitiveField()) : vectorField()
+        );
+        const scalar nuMean = gAverage(nu.primitiveField());
+        const auto start = std::chrono::steady_clock::now();
+        if (Pstream::master())
+        {
+            RdemFluid f;
+            f.u = reinterpret_cast<const double*>(UG.cdata());
+            f.grad_p = reinterpret_cast<const double*>(gradpG.cdata());
+            f.curl_u =
+                needsCurl ? reinterpret_cast<const double*>(curlG.cdata()) : nullptr;
+            f.n_cells = globalMesh_->nCells();
+            f.rho = rho.value();
+            f.nu = nuMean;
+            {
+                fpeGuard guard;
+                check
+                (
+                    lib_.world_evolve(world_, &f, mesh_.time().deltaTValue()),
+                    "rdem_world_evolve"
+                );
+            }
+            check
+            (
+                lib_.world_set_time(world_, mesh_.time().value()),
+                "rdem_world_set_time"
+            );
+        }
+        fetchExchange(alphaUpdate::filter);
+        demTime_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        printStep(voidfraction_);
         return;
     }
 
@@ -958,8 +1210,8 @@ void Foam::demCoupling::finish()
 
 void Foam::demCoupling::printStep(const volScalarField& alpha) const
 {
-    RdemStats s;
-    check(lib_.world_stats(world_, &s), "rdem_world_stats");
+    // The master prints; every rank takes part in the min and max of alpha
+    const RdemStats s = stats();
     Info<< "DEM: particles " << s.n_particles
         << " (injected " << s.n_injected << ", removed " << s.n_removed;
     if (s.n_lost)
@@ -1020,24 +1272,54 @@ void Foam::demCoupling::laminarSwitch
 
 RdemMonitorReport Foam::demCoupling::monitor(const RdemFlowSample& sample)
 {
-    fpeGuard guard;
-    RdemMonitorReport r;
-    check(lib_.world_monitor(world_, &sample, &r), "rdem_world_monitor");
+    RdemMonitorReport r{};
+    if (demHere())
+    {
+        fpeGuard guard;
+        check(lib_.world_monitor(world_, &sample, &r), "rdem_world_monitor");
+    }
+    if (parallel_)
+    {
+        // Every rank must take the master's decisions (stop, blocked)
+        scalarList v
+        ({
+            scalar(r.enabled), scalar(r.blocked), scalar(r.newly_blocked),
+            scalar(r.stop), r.blockage_time, r.reference_velocity,
+            r.smoothed_velocity, r.injection_start, scalar(r.deposited),
+            r.progress_interval
+        });
+        Pstream::scatter(v);
+        r.enabled = int32_t(v[0]);
+        r.blocked = int32_t(v[1]);
+        r.newly_blocked = int32_t(v[2]);
+        r.stop = int32_t(v[3]);
+        r.blockage_time = v[4];
+        r.reference_velocity = v[5];
+        r.smoothed_velocity = v[6];
+        r.injection_start = v[7];
+        r.deposited = uint64_t(v[8]);
+        r.progress_interval = v[9];
+    }
     return r;
 }
 
 
 RdemStats Foam::demCoupling::stats() const
 {
-    RdemStats s;
-    check(lib_.world_stats(world_, &s), "rdem_world_stats");
+    // On the master only in a decomposed run (the other ranks get zeros:
+    // they print nothing)
+    RdemStats s{};
+    if (demHere())
+    {
+        check(lib_.world_stats(world_, &s), "rdem_world_stats");
+    }
     return s;
 }
 
 
 void Foam::demCoupling::write() const
 {
-    if (mesh_.time().writeTime())
+    if (mesh_.time().writeTime() && demHere())
     {
         const fileName dir = demDir(mesh_.time().timeName());
         check(lib_.world_write(world_, dir.c_str()), "rdem_world_write");

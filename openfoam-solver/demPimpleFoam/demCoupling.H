@@ -156,6 +156,22 @@ class demCoupling
         //- With concurrentDem: wall time the fluid waited for the DEM [s]
         scalar waitTime_;
 
+        //- A decomposed run (mpirun ... -parallel): the fluid is decomposed,
+        //  the DEM runs whole on the master, on the undecomposed mesh, in
+        //  the fluid fields gathered there; its fields are scattered back
+        bool parallel_;
+
+        //- Parallel, master: the undecomposed case's time and mesh
+        autoPtr<Time> globalTime_;
+        autoPtr<fvMesh> globalMesh_;
+
+        //- Parallel, master: for each processor, the global cell of each
+        //  of its cells (its cellProcAddressing)
+        List<labelList> procCells_;
+
+        //- Whether the DEM needs curl(U) (lift on), known on every rank
+        bool needsCurl_;
+
 
     // Private Member Functions
 
@@ -193,6 +209,25 @@ class demCoupling
             const vectorField& UsRead,
             const vectorField& fExplicitRead
         );
+
+        //- Whether the DEM lives on this rank (serial, or the master)
+        bool demHere() const
+        {
+            return !parallel_ || Pstream::master();
+        }
+
+        //- Parallel: read every processor's cellProcAddressing and the
+        //  undecomposed mesh (master)
+        void setUpParallel();
+
+        //- Parallel: a cell field gathered on the master in the global
+        //  cell order (serial: the field itself)
+        template<class Type>
+        Field<Type> gatherCells(const Field<Type>& local) const;
+
+        //- Parallel: the inverse, from the master's global field
+        template<class Type>
+        void scatterCells(const Field<Type>& global, Field<Type>& local) const;
 
         //- The DEM line of the log, after a step (alpha: the DEM's void
         //  fraction of that step)

@@ -81,7 +81,7 @@ void Foam::plugMonitor::calibrate(volScalarField& p, scalar U, scalar rho)
 
     if (Pstream::master())
     {
-        const fileName dir = mesh_.time().path()/"postProcessing"/"plugMonitor";
+        const fileName dir = mesh_.time().globalPath()/"postProcessing"/"plugMonitor";
         mkDir(dir);
         const fileName file = dir/"calibration.dat";
         const bool fresh = !isFile(file);

@@ -1,0 +1,141 @@
+#!/usr/bin/env bash
+# Decomposed runs: decomposePar, then mpirun -np N demPimpleFoam -parallel.
+# The fluid is decomposed; the DEM runs whole on the master, on the case's
+# undecomposed mesh, in the fluid gathered there (docs/parallel.md). Checked
+# on 2 and 4 ranks (4 oversubscribed on this 2-core machine) against the
+# serial run: the same particles at nearly the same places, the particle
+# volume in the reconstructed void fraction, an exact restart, and the short
+# ErgunBed against Ergun's law with its own check.
+. "$(dirname "$0")/../lib.sh"
+scratch
+command -v mpirun >/dev/null || { not_ok "mpirun is installed (Debian's openmpi-bin)"; finish; }
+export OMPI_MCA_btl_vader_single_copy_mechanism=none   # no CMA in containers
+par() {   # par CASE N: decompose into N (simple), run, log.demPimpleFoam
+    local case=$1 n=$2 split
+    case $n in 2) split="(2 1 1)" ;; 4) split="(2 2 1)" ;; esac
+    cat > "$case/system/decomposeParDict" <<EOF
+FoamFile { version 2.0; format ascii; class dictionary; object decomposeParDict; }
+numberOfSubdomains $n;
+method          simple;
+coeffs          { n $split; }
+EOF
+    run_in "$case" decomposePar -force &&
+    (cd "$case" && timeout 600 mpirun --allow-run-as-root --oversubscribe --bind-to none -np "$n" \
+        demPimpleFoam -parallel > log.demPimpleFoam 2>&1)
+}
+
+# The short orifice run to t = 0.01 s (133 particles), with the fluid's
+# solvers converged to 1e-12 (p) and 1e-13 (U, k, epsilon), no relative
+# tolerance, and the void fraction without its time filter (for the volume
+# check at one instant).
+ser=$SCRATCH/serial
+short_orifice_case "$ser" 0.01 0.005 0.002 50000
+(
+    cd "$ser" &&
+    foamDictionary -entry solvers.p.tolerance -set 1e-12 system/fvSolution &&
+    foamDictionary -entry solvers.p.relTol -set 0 system/fvSolution &&
+    foamDictionary -entry 'solvers.(U|k|epsilon).tolerance' -set 1e-13 system/fvSolution &&
+    foamDictionary -entry 'solvers.(U|k|epsilon).relTol' -set 0 system/fvSolution &&
+    foamDictionary -entry coupling.voidFractionTimeAveraging -set 0 constant/demProperties &&
+    foamDictionary -entry writeFormat -set ascii system/controlDict
+) >/dev/null
+run_in "$ser" blockMesh || { not_ok "blockMesh" "$(tail -5 "$ser/log.blockMesh")"; finish; }
+for n in 2 4; do
+    cp -r "$ser" "$SCRATCH/ranks$n"
+done
+run_in "$ser" demPimpleFoam ||
+    { not_ok "serial run of the short orifice case" "$(tail -10 "$ser/log.demPimpleFoam")"; finish; }
+
+# Against the serial run. The fluid on N processors reaches its solver
+# tolerance along another path (GAMG agglomerates per processor), so it
+# differs from the serial fluid at the level of that tolerance, and the
+# particles moved in it inherit the difference; measured on 2 ranks: median
+# 2e-10 m, largest 3e-8 m after 8 ms of injection. Bounds: median below
+# 1e-8 m and largest below 1e-6 m (5e-3 of the radius), the same particle ids.
+for n in 2 4; do
+    c=$SCRATCH/ranks$n
+    if par "$c" "$n"; then
+        ok "orificePlug2D on $n ranks: decomposePar and mpirun -np $n demPimpleFoam -parallel to t = 0.01 s"
+    else
+        not_ok "orificePlug2D on $n ranks to t = 0.01 s" "$(grep -v '^ *$' "$c/log.demPimpleFoam" | tail -12)"
+        continue
+    fi
+    grep -q "decomposed run on $n processors" "$c/log.demPimpleFoam" &&
+        ok "the log says the run is decomposed on $n processors" ||
+        not_ok "the log says the run is decomposed on $n processors"
+    python3 - "$ser/0.01/dem/state.json" "$c/0.01/dem/state.json" "$n" <<'PY'
+import json, math, sys
+s, c = (json.load(open(f))["particles"] for f in sys.argv[1:3])
+S, C = dict(zip(s["id"], s["pos"])), dict(zip(c["id"], c["pos"]))
+if set(S) != set(C) or not S:
+    print(f"not ok - {sys.argv[3]} ranks: the serial run's particles\n    {len(S)} against {len(C)}, "
+          f"{len(set(S) ^ set(C))} ids differ")
+    sys.exit(1)
+d = sorted(math.dist(S[i], C[i]) for i in S)
+med, big = d[len(d) // 2], d[-1]
+ok = med < 1e-8 and big < 1e-6
+print(f"{'ok' if ok else 'not ok'} - {sys.argv[3]} ranks: the serial run's {len(S)} particles, "
+      f"median {med:.1e} m and largest {big:.1e} m from their serial positions")
+sys.exit(0 if ok else 1)
+PY
+    [ $? -eq 0 ] || FAILED=1
+done
+
+# What the decomposed run wrote: reconstructPar gathers the fields into the
+# case; the DEM state, its time series and the plug monitor are written by
+# the master in the case itself. The particle volume in the reconstructed
+# void fraction equals the particles' (check_coupling.py, 1e-9).
+c=$SCRATCH/ranks2
+if run_in "$c" reconstructPar -time 0.01 && run_in "$c" postProcess -func writeCellVolumes -time 0.01; then
+    python3 "$TESTS_DIR/solver/check_coupling.py" "$c" 0.01 0.3 | sed 's/^\(not \)\{0,1\}ok - /&2 ranks, reconstructed: /' 
+    [ "${PIPESTATUS[0]}" -eq 0 ] || FAILED=1
+else
+    not_ok "reconstructPar and writeCellVolumes of the 2-rank run" "$(tail -5 "$c"/log.reconstructPar "$c"/log.postProcess 2>/dev/null)"
+fi
+for f in postProcessing/plugMonitor/0/plugMonitor.dat postProcessing/dem/0/dem.dat 0.01/dem/particles.vtk; do
+    [ -s "$c/$f" ] || not_ok "the 2-rank run wrote $f in the case" "$(ls "$c" "$c/postProcessing" 2>&1 | head)"
+done
+[ -d "$c/processor0/postProcessing" ] &&
+    not_ok "nothing of the DEM's is written in processor0/postProcessing" "$(ls "$c/processor0/postProcessing")" ||
+    ok "the 2-rank run writes the DEM's state, time series and plug monitor in the case, not in processor0"
+
+# A decomposed restart: from t = 0.005 on 2 ranks, to the straight 2-rank
+# run's state at 0.01 (the DEM state and the fields, identical).
+r=$SCRATCH/restart2
+mkdir -p "$r"
+cp -r "$c/constant" "$c/system" "$r"/
+mkdir -p "$r/0.005"; cp -r "$c/0.005/dem" "$r/0.005/"
+for p in 0 1; do
+    mkdir -p "$r/processor$p"
+    cp -r "$c/processor$p/constant" "$c/processor$p/0.005" "$r/processor$p/"
+done
+foamDictionary -entry startFrom -set latestTime "$r/system/controlDict" >/dev/null
+if (cd "$r" && timeout 600 mpirun --allow-run-as-root --oversubscribe --bind-to none -np 2 \
+        demPimpleFoam -parallel > log.demPimpleFoam 2>&1) &&
+   grep -q "DEM: restarting from" "$r/log.demPimpleFoam" &&
+   python3 - "$c/0.01/dem/state.json" "$r/0.01/dem/state.json" <<'PY' &&
+import json, sys
+s, r = (json.load(open(f))["particles"] for f in sys.argv[1:3])
+sys.exit(0 if s["id"] == r["id"] and s["pos"] == r["pos"] and s["vel"] == r["vel"] else 1)
+PY
+   cmp -s "$c/processor1/0.01/U" "$r/processor1/0.01/U"; then
+    ok "a 2-rank run restarted at t = 0.005 s ends in the straight run's state (DEM state and U identical)"
+else
+    not_ok "a 2-rank run restarted at t = 0.005 s ends in the straight run's state" "$(grep -v '^ *$' "$r/log.demPimpleFoam" | tail -6)"
+fi
+
+# The short ErgunBed (tests/solver/test_ergun.sh) on 2 ranks, checked by the
+# tutorial's check.py with its own tolerances.
+e=$SCRATCH/ErgunBed
+cp -r "$REPO/tutorials/ErgunBed" "$e"
+foamDictionary -entry endTime -set 0.45 "$e/system/controlDict" >/dev/null
+if run_in "$e" blockMesh && par "$e" 2; then
+    ok "ErgunBed on 2 ranks to t = 0.45 s"
+    out=$(python3 "$e/check.py" "$e" 2>&1)
+    rc=$?
+    sed -n 's/^ok: /ok - ErgunBed on 2 ranks: /p; s/^FAILED: /not ok - ErgunBed on 2 ranks: /p' <<< "$out"
+    [ $rc -eq 0 ] || { FAILED=1; grep -q '^FAILED: ' <<< "$out" || not_ok "ErgunBed on 2 ranks: check.py" "$(tail -3 <<< "$out")"; }
+else
+    not_ok "ErgunBed on 2 ranks to t = 0.45 s" "$(grep -v '^ *$' "$e/log.demPimpleFoam" | tail -8)"
+fi
+finish
