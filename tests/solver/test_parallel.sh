@@ -124,6 +124,25 @@ else
     not_ok "a 2-rank run restarted at t = 0.005 s ends in the straight run's state" "$(grep -v '^ *$' "$r/log.demPimpleFoam" | tail -6)"
 fi
 
+# The physics tutorials with a closed-form check, on 2 ranks with their own
+# decomposeParDict: the settling spheres against Schiller-Naumann (2 %) and
+# the void fraction's volume, after reconstructPar.
+for t in settlingSphere voidfraction; do
+    c=$SCRATCH/$t
+    cp -r "$REPO/tutorials/$t" "$c"
+    if run_in "$c" blockMesh && run_in "$c" decomposePar &&
+       (cd "$c" && timeout 600 mpirun --allow-run-as-root --oversubscribe --bind-to none -np 2 \
+            demPimpleFoam -parallel > log.demPimpleFoam 2>&1) &&
+       run_in "$c" reconstructPar &&
+       { [ $t != voidfraction ] || run_in "$c" postProcess -func writeCellVolumes; } &&
+       out=$(cd "$c" && python3 check.py . 2>&1); then
+        ok "tutorials/$t on 2 ranks: $(grep -c '^ok' <<< "$out") closed-form checks pass"
+    else
+        not_ok "tutorials/$t on 2 ranks passes its closed-form checks" \
+            "$(tail -4 <<< "${out:-}")" "$(grep -v '^ *$' "$c"/log.* 2>/dev/null | tail -6)"
+    fi
+done
+
 # The short ErgunBed (tests/solver/test_ergun.sh) on 2 ranks, checked by the
 # tutorial's check.py with its own tolerances.
 e=$SCRATCH/ErgunBed
