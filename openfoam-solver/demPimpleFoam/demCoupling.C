@@ -5,6 +5,8 @@
 
 #include "demCoupling.H"
 #include "labelIOList.H"
+
+#include <mpi.h>
 #include "dictToJson.H"
 #include "uniformDimensionedFields.H"
 #include "fvc.H"
@@ -392,6 +394,28 @@ void Foam::demCoupling::scatterCells
 }
 
 
+void Foam::demCoupling::waitForMaster() const
+{
+    // While the master's DEM runs, the other ranks wait here, asleep:
+    // a blocking receive would spin a core the DEM's threads could use.
+    // OpenFOAM v1912's world communicator is MPI_COMM_WORLD.
+    int arrived = 0;
+    while (true)
+    {
+        MPI_Iprobe
+        (
+            Pstream::masterNo(), MPI_ANY_TAG, MPI_COMM_WORLD, &arrived,
+            MPI_STATUS_IGNORE
+        );
+        if (arrived)
+        {
+            return;
+        }
+        std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+}
+
+
 void Foam::demCoupling::sendMesh()
 {
     // The DEM's mesh: the case's, undecomposed in a decomposed run
@@ -489,6 +513,10 @@ void Foam::demCoupling::fetchExchangeInto
             ex.f_explicit = reinterpret_cast<double*>(fExplicitG.data());
             ex.n_cells = n;
             check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+        }
+        if (!Pstream::master())
+        {
+            waitForMaster();
         }
         scatterCells(alphaG, alphaDem);
         scatterCells(KslG, KslField.primitiveFieldRef());

@@ -229,6 +229,10 @@ class demCoupling
         template<class Type>
         void scatterCells(const Field<Type>& global, Field<Type>& local) const;
 
+        //- Parallel, not the master: sleep until the master sends (its DEM
+        //  step is done)
+        void waitForMaster() const;
+
         //- The DEM line of the log, after a step (alpha: the DEM's void
         //  fraction of that step)
         void printStep(const volScalarField& alpha) const;

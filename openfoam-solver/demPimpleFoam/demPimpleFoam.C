@@ -37,6 +37,12 @@ Description
 
 int main(int argc, char *argv[])
 {
+    // In a decomposed run the DEM runs on the first rank while the others
+    // wait for its fields; Open MPI's waiting spins a core unless told to
+    // yield it (to the DEM's threads). Before MPI starts (argList), and only
+    // if the user has not set it.
+    ::setenv("OMPI_MCA_mpi_yield_when_idle", "1", 0);
+
     argList::addNote
     (
         "Transient incompressible solver for fluid-particle flows, coupled"
