@@ -780,6 +780,26 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
     parallel_(Pstream::parRun()),
     needsCurl_(false)
 {
+    // mpirun -np N without -parallel starts N serial runs of the same case,
+    // which would write the same files at once
+    if (!parallel_)
+    {
+        for (const char* var : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"})
+        {
+            const char* n = ::getenv(var);
+            if (n && ::atoi(n) > 1)
+            {
+                FatalErrorInFunction
+                    << "started by mpirun as one of " << n << " processes"
+                    << " without -parallel: each would run the whole case"
+                    << " and write the same files. Decompose the case"
+                    << " (decomposePar) and run mpirun -np " << n
+                    << " demPimpleFoam -parallel, or run one process." << nl
+                    << exit(FatalError);
+            }
+        }
+    }
+
     if (demHere())
     {
         loadLibrary();

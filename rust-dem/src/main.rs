@@ -84,7 +84,24 @@ fn parse_run_options(args: &[String]) -> std::result::Result<RunOptions, String>
     Ok(o)
 }
 
+/// The number of processes `mpirun` started this one among (Open MPI, MPICH
+/// and PMIx say it in the environment), when more than one.
+fn mpi_world_size() -> Option<usize> {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"]
+        .iter()
+        .filter_map(|k| std::env::var(k).ok()?.trim().parse::<usize>().ok())
+        .find(|&n| n > 1)
+}
+
 fn run(case: &Path, opts: RunOptions) -> Result<()> {
+    // N copies of a whole run would write the same files at once.
+    if let Some(n) = mpi_world_size() {
+        return Err(DemError::Input(format!(
+            "started by mpirun as one of {n} processes: the DEM-only runner does not decompose a scene yet \
+             (docs/parallel.md), and {n} copies would write the same files; run it as one process, \
+             with --threads N for the cores"
+        )));
+    }
     let mut settings = rust_dem::config::Settings::read_case(case)?;
     if let Some(n) = opts.threads {
         settings.threads = n;

@@ -124,6 +124,30 @@ else
     not_ok "a 2-rank run restarted at t = 0.005 s ends in the straight run's state" "$(grep -v '^ *$' "$r/log.demPimpleFoam" | tail -6)"
 fi
 
+# mpirun without -parallel would start N whole runs writing the same files:
+# refused, by the solver and by the DEM-only runner (which does not
+# decompose a scene yet), each naming what to do.
+m=$SCRATCH/mistaken
+cp -r "$ser" "$m"
+rm -rf "$m"/0.* "$m"/postProcessing
+if (cd "$m" && timeout 120 mpirun --allow-run-as-root --oversubscribe -np 2 demPimpleFoam > log.nopar 2>&1); then
+    not_ok "mpirun -np 2 demPimpleFoam without -parallel is refused" "it ran: $(tail -3 "$m/log.nopar")"
+elif grep -q "without -parallel" "$m/log.nopar" && grep -q "decomposePar" "$m/log.nopar"; then
+    ok "mpirun -np 2 demPimpleFoam without -parallel is refused, naming decomposePar and -parallel"
+else
+    not_ok "mpirun -np 2 demPimpleFoam without -parallel is refused, naming decomposePar and -parallel" "$(grep -v '^ *$' "$m/log.nopar" | tail -5)"
+fi
+if (cd "$m" && timeout 120 mpirun --allow-run-as-root --oversubscribe -np 2 rust-dem run . --end 0.001 > log.dem 2>&1); then
+    not_ok "mpirun -np 2 rust-dem run is refused" "it ran: $(tail -3 "$m/log.dem")"
+elif grep -q "does not decompose" "$m/log.dem" && grep -q -- "--threads" "$m/log.dem"; then
+    ok "mpirun -np 2 rust-dem run is refused, saying to run one process with --threads"
+else
+    not_ok "mpirun -np 2 rust-dem run is refused, saying to run one process with --threads" "$(tail -5 "$m/log.dem")"
+fi
+[ -z "$(ls -d "$m"/0.* 2>/dev/null)" ] &&
+    ok "the refused runs wrote no time folder" ||
+    not_ok "the refused runs wrote no time folder" "$(ls "$m")"
+
 # The physics tutorials with a closed-form check, on 2 ranks with their own
 # decomposeParDict: the settling spheres against Schiller-Naumann (2 %) and
 # the void fraction's volume, after reconstructPar.
