@@ -189,6 +189,7 @@ void Foam::demCoupling::loadLibrary()
     LOAD(world_create_from_settings, rdem_world_create_from_settings);
     LOAD(world_destroy, rdem_world_destroy);
     LOAD(world_set_mesh, rdem_world_set_mesh);
+    LOAD(world_set_decomposition, rdem_world_set_decomposition);
     LOAD(world_needs_curl, rdem_world_needs_curl);
     LOAD(world_set_time, rdem_world_set_time);
     LOAD(world_evolve, rdem_world_evolve);
@@ -896,6 +897,29 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
     {
         sendMesh();
         needsCurl_ = lib_.world_needs_curl(world_) != 0;
+    }
+    if (parallel_ && Pstream::master())
+    {
+        // The cloud is written per processor too (reconstructPar, ParaView's
+        // decomposed case)
+        const label n = globalMesh_->nCells();
+        std::vector<int32_t> proc(n, -1), local(n, -1);
+        forAll(procCells_, proci)
+        {
+            forAll(procCells_[proci], i)
+            {
+                proc[procCells_[proci][i]] = proci;
+                local[procCells_[proci][i]] = i;
+            }
+        }
+        check
+        (
+            lib_.world_set_decomposition
+            (
+                world_, Pstream::nProcs(), proc.data(), local.data(), n
+            ),
+            "rdem_world_set_decomposition"
+        );
     }
     Pstream::scatter(needsCurl_);
 

@@ -70,6 +70,7 @@ class demCoupling
                 world_create_from_settings = nullptr;
             decltype(&rdem_world_destroy) world_destroy = nullptr;
             decltype(&rdem_world_set_mesh) world_set_mesh = nullptr;
+            decltype(&rdem_world_set_decomposition) world_set_decomposition = nullptr;
             decltype(&rdem_world_needs_curl) world_needs_curl = nullptr;
             decltype(&rdem_world_set_time) world_set_time = nullptr;
             decltype(&rdem_world_evolve) world_evolve = nullptr;

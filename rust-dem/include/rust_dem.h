@@ -16,7 +16,7 @@
 #include <stdint.h>
 
 // Version of this ABI; a caller built against another header refuses to run.
-#define RDEM_ABI_VERSION 4
+#define RDEM_ABI_VERSION 5
 
 // Status of a call.
 typedef enum RdemStatus {
@@ -294,6 +294,20 @@ enum RdemStatus rdem_world_exchange(const struct RdemWorld *world, const struct 
 // # Safety
 // `dir` must be a NUL-terminated string.
 enum RdemStatus rdem_world_write(const struct RdemWorld *world, const char *dir);
+
+// A decomposed run's split of the mesh (`decomposePar`): for each of the
+// `n_cells` cells of the mesh given to [`rdem_world_set_mesh`], its
+// processor in `[0, n_procs)` and its cell label there. The cloud is then
+// also written per processor (`<case>/processorN/<time>/lagrangian`).
+// Call after [`rdem_world_set_mesh`].
+//
+// # Safety
+// `processor` and `local_cell` must point to `n_cells` values each.
+enum RdemStatus rdem_world_set_decomposition(struct RdemWorld *world,
+                                             size_t n_procs,
+                                             const int32_t *processor,
+                                             const int32_t *local_cell,
+                                             size_t n_cells);
 
 // Read the state written by [`rdem_world_write`] from `dir` (restart).
 // Call after [`rdem_world_set_mesh`].

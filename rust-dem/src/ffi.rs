@@ -21,7 +21,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
 /// Version of this ABI; a caller built against another header refuses to run.
-pub const RDEM_ABI_VERSION: u32 = 4;
+pub const RDEM_ABI_VERSION: u32 = 5;
 
 /// Status of a call.
 #[repr(C)]
@@ -615,6 +615,53 @@ pub unsafe extern "C" fn rdem_world_write(world: *const RdemWorld, dir: *const c
             return Err(DemError::Input("rdem_world_write: the folder to write into is empty (it would be the current folder)".into()));
         }
         w.run.write(Path::new(d))
+    })
+}
+
+/// A decomposed run's split of the mesh (`decomposePar`): for each of the
+/// `n_cells` cells of the mesh given to [`rdem_world_set_mesh`], its
+/// processor in `[0, n_procs)` and its cell label there. The cloud is then
+/// also written per processor (`<case>/processorN/<time>/lagrangian`).
+/// Call after [`rdem_world_set_mesh`].
+///
+/// # Safety
+/// `processor` and `local_cell` must point to `n_cells` values each.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_set_decomposition(
+    world: *mut RdemWorld,
+    n_procs: usize,
+    processor: *const i32,
+    local_cell: *const i32,
+    n_cells: usize,
+) -> RdemStatus {
+    guard(|| {
+        // SAFETY: contract of this function.
+        let w = unsafe { world_mut(world) }?;
+        let mesh_cells = w.run.world.mesh().map(|m| m.n_cells()).ok_or_else(|| {
+            DemError::State("rdem_world_set_decomposition called before rdem_world_set_mesh".into())
+        })?;
+        if n_cells != mesh_cells {
+            return Err(DemError::Input(format!("the decomposition has {n_cells} cells, the mesh {mesh_cells}")));
+        }
+        if n_procs == 0 {
+            return Err(DemError::Input("the decomposition has no processor".into()));
+        }
+        // SAFETY: counts from the caller, as documented.
+        let (proc, local) = unsafe {
+            (slice_arg(processor, n_cells, "processor")?, slice_arg(local_cell, n_cells, "local_cell")?)
+        };
+        if let Some(c) = proc.iter().position(|&p| p < 0 || p as usize >= n_procs) {
+            return Err(DemError::Input(format!("cell {c}: processor {} is not in [0, {n_procs})", proc[c])));
+        }
+        if let Some(c) = local.iter().position(|&l| l < 0) {
+            return Err(DemError::Input(format!("cell {c}: its processor's cell label {} is negative", local[c])));
+        }
+        w.run.world.decomposition = Some(crate::io::cloud::Decomposition {
+            processor: proc.iter().map(|&p| p as u32).collect(),
+            local_cell: local.iter().map(|&l| l as u32).collect(),
+            n_procs,
+        });
+        Ok(())
     })
 }
 

@@ -97,6 +97,9 @@ pub struct World {
     /// Plug-monitor state (reference velocity, blockage), kept in the
     /// restart state.
     pub monitor_state: Option<crate::monitor::MonitorState>,
+    /// A decomposed run's split of the mesh (set by the solver): the cloud
+    /// is written per processor too.
+    pub decomposition: Option<crate::io::cloud::Decomposition>,
     /// Statistics.
     pub stats: Stats,
     /// Time per stage.
@@ -192,6 +195,7 @@ impl World {
             injector: None,
             void_fraction_on: true,
             monitor_state: None,
+            decomposition: None,
             stats: Stats::default(),
             timers: StageTimers::default(),
             guards: Guards::default(),

@@ -81,6 +81,64 @@ PY
     [ $? -eq 0 ] || FAILED=1
 done
 
+# The cloud of a decomposed run, as reconstructPar and ParaView read it: on
+# 4 ranks, each processor's particles in processorN/<time>/lagrangian (its
+# own cell labels in positions), together the state's; after reconstructPar
+# the case's cloud has the state's particles with their cells; ParaView's
+# OpenFOAM reader counts them in the decomposed and the reconstructed case.
+c4=$SCRATCH/ranks4
+if [ -f "$c4/0.01/dem/state.json" ]; then
+    python3 - "$c4" 0.01 <<'PY'
+import glob, json, re, sys
+case, t = sys.argv[1], sys.argv[2]
+def labels(path):
+    text = open(path).read()
+    m = re.search(r"\n(\d+)\s*\n\(", text)
+    return [int(x) for x in text[m.end():].split(")")[0].split()[: int(m.group(1))]]
+st = json.load(open(f"{case}/{t}/dem/state.json"))["particles"]
+ids = []
+for d in sorted(glob.glob(f"{case}/processor*/{t}/lagrangian/demCloud")):
+    ids += labels(f"{d}/id")
+held = sum(1 for d in glob.glob(f"{case}/processor*/{t}/lagrangian/demCloud") if labels(f"{d}/id"))
+ok = sorted(ids) == sorted(st["id"]) and held >= 2
+print(f"{'ok' if ok else 'not ok'} - 4 ranks: the processors' clouds hold the state's {len(st['id'])} particles once each "
+      f"({len(ids)} in {held} processors)")
+sys.exit(0 if ok else 1)
+PY
+    [ $? -eq 0 ] || FAILED=1
+    if run_in "$c4" reconstructPar -time 0.01; then
+        python3 - "$c4" 0.01 <<'PY'
+import json, re, sys
+case, t = sys.argv[1], sys.argv[2]
+def labels(path):
+    text = open(path).read()
+    m = re.search(r"\n(\d+)\s*\n\(", text)
+    return [int(x) for x in text[m.end():].split(")")[0].split()[: int(m.group(1))]]
+st = json.load(open(f"{case}/{t}/dem/state.json"))["particles"]
+d = f"{case}/{t}/lagrangian/demCloud"
+pairs = sorted(zip(labels(f"{d}/id"), labels(f"{d}/cell")))
+ok = pairs == sorted(zip(st["id"], st["cell"]))
+print(f"{'ok' if ok else 'not ok'} - 4 ranks, reconstructPar: the case's cloud has the state's {len(st['id'])} particles in their cells")
+sys.exit(0 if ok else 1)
+PY
+        [ $? -eq 0 ] || FAILED=1
+    else
+        not_ok "reconstructPar of the 4-rank run" "$(tail -5 "$c4/log.reconstructPar")"
+    fi
+    n=$(python3 -c "import json,sys; print(len(json.load(open(sys.argv[1]))['particles']['id']))" "$c4/0.01/dem/state.json")
+    if command -v pvpython >/dev/null; then
+        touch "$c4/case.foam"
+        for kind in "Decomposed Case" "Reconstructed Case"; do
+            seen=$(pvpython "$TESTS_DIR/post/count_cloud.py" "$c4/case.foam" "$kind" 0.01 2> "$SCRATCH/pv.err" | tail -1)
+            [ "$seen" = "$n" ] &&
+                ok "ParaView's OpenFOAM reader ($kind) sees the $n particles of the 4-rank run" ||
+                not_ok "ParaView's OpenFOAM reader ($kind) sees the $n particles of the 4-rank run" "saw '$seen'" "$(tail -3 "$SCRATCH/pv.err")"
+        done
+    else
+        not_ok "pvpython found" "install python3-paraview (./Allwmake's package step does)"
+    fi
+fi
+
 # What the decomposed run wrote: reconstructPar gathers the fields into the
 # case; the DEM state, its time series and the plug monitor are written by
 # the master in the case itself. The particle volume in the reconstructed

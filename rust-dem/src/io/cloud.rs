@@ -43,6 +43,63 @@ pub fn time_dir_of(state_dir: &Path) -> &Path {
 /// `<time>/uniform/lagrangian/<name>/cloudProperties` (folders created if
 /// needed; existing files of the same names are replaced).
 pub fn write_cloud(p: &Particles, time_dir: &Path, name: &str) -> Result<()> {
+    let rows: Vec<usize> = (0..p.len()).collect();
+    let cells = p.cell.iter().map(|&c| c as u64).collect::<Vec<u64>>();
+    write_cloud_files(p, &rows, &cells, None, time_dir, name)
+}
+
+/// How a decomposed run (`decomposePar`) splits the mesh: for each cell of
+/// the undecomposed mesh, its processor and its label there.
+#[derive(Debug, Clone)]
+pub struct Decomposition {
+    pub processor: Vec<u32>,
+    pub local_cell: Vec<u32>,
+    pub n_procs: usize,
+}
+
+/// The cloud of a decomposed run, as `reconstructPar` and ParaView's
+/// "Decomposed Case" read it: each processor's particles (those whose cell
+/// it holds) in `<case>/processorN/<time>/lagrangian/<name>/`, with that
+/// processor's cell label in `positions` (where OpenFOAM starts locating
+/// the particle) and the undecomposed mesh's in the `cell` field (which
+/// `reconstructPar` concatenates unchanged, so that it is right after).
+pub fn write_decomposed_clouds(p: &Particles, d: &Decomposition, time_dir: &Path, name: &str) -> Result<()> {
+    let case = time_dir.parent().unwrap_or(Path::new("."));
+    let time = time_dir.file_name().ok_or_else(|| DemError::Io(format!("{}: not a time folder", time_dir.display())))?;
+    let mut rows = vec![Vec::new(); d.n_procs];
+    for (i, &c) in p.cell.iter().enumerate() {
+        let proc = *d.processor.get(c).ok_or_else(|| {
+            DemError::State(format!("particle {} is in cell {c}, beyond the decomposition's {} cells", p.id[i], d.processor.len()))
+        })? as usize;
+        rows[proc].push(i);
+    }
+    for (proc, rows) in rows.iter().enumerate() {
+        let local = rows.iter().map(|&i| d.local_cell[p.cell[i]] as u64).collect::<Vec<u64>>();
+        let dir = case.join(format!("processor{proc}")).join(time);
+        write_rows_with_cells(p, rows, &local, &dir, name)?;
+    }
+    Ok(())
+}
+
+/// The particles `rows` (indices into `p`) as the cloud `name` of a
+/// processor's `time_dir`: `local[k]` is row k's cell there (in
+/// `positions`), the `cell` field the undecomposed mesh's.
+fn write_rows_with_cells(p: &Particles, rows: &[usize], local: &[u64], time_dir: &Path, name: &str) -> Result<()> {
+    let global = rows.iter().map(|&i| p.cell[i] as u64).collect::<Vec<u64>>();
+    write_cloud_files(p, rows, local, Some(&global), time_dir, name)
+}
+
+/// Write the particles `rows` (indices into `p`) as the cloud `name` of
+/// `time_dir`: `pos_cells[k]` is row k's cell label in `positions`, and in
+/// the `cell` field unless `field_cells` gives another.
+fn write_cloud_files(
+    p: &Particles,
+    rows: &[usize],
+    pos_cells: &[u64],
+    field_cells: Option<&[u64]>,
+    time_dir: &Path,
+    name: &str,
+) -> Result<()> {
     let props = time_dir.join("uniform").join("lagrangian").join(name);
     fs::create_dir_all(&props).map_err(|e| io_err(&props, e))?;
     let mut s = header("dictionary", &location(time_dir, &props), "cloudProperties");
@@ -53,31 +110,37 @@ pub fn write_cloud(p: &Particles, time_dir: &Path, name: &str) -> Result<()> {
     fs::create_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
     let dir = dir.as_path();
     let location = location(time_dir, dir);
-    let n = p.len();
-    let cells = p.cell.iter().map(|&c| label(c as u64, "cell", dir)).collect::<Result<Vec<i32>>>()?;
-    let ids = p.id.iter().map(|&i| label(i, "id", dir)).collect::<Result<Vec<i32>>>()?;
+    let n = rows.len();
+    let cells = pos_cells.iter().map(|&c| label(c, "cell", dir)).collect::<Result<Vec<i32>>>()?;
+    let field = match field_cells {
+        Some(f) => f.iter().map(|&c| label(c, "cell", dir)).collect::<Result<Vec<i32>>>()?,
+        None => cells.clone(),
+    };
+    let ids = rows.iter().map(|&i| label(p.id[i], "id", dir)).collect::<Result<Vec<i32>>>()?;
 
     let mut s = list_header("Cloud<passiveParticle>", &location, "positions", n);
-    for (x, c) in p.pos.iter().zip(&cells) {
+    for (&i, c) in rows.iter().zip(&cells) {
+        let x = p.pos[i];
         let _ = writeln!(s, "({:e} {:e} {:e}) {c}", x.x, x.y, x.z);
     }
     write_list(dir, "positions", s)?;
 
     let mut s = list_header("scalarField", &location, "d", n);
-    for r in &p.radius {
-        let _ = writeln!(s, "{:e}", 2.0 * r);
+    for &i in rows {
+        let _ = writeln!(s, "{:e}", 2.0 * p.radius[i]);
     }
     write_list(dir, "d", s)?;
 
     for (name, v) in [("U", &p.vel), ("omega", &p.omega)] {
         let mut s = list_header("vectorField", &location, name, n);
-        for x in v.iter() {
+        for &i in rows {
+            let x = v[i];
             let _ = writeln!(s, "({:e} {:e} {:e})", x.x, x.y, x.z);
         }
         write_list(dir, name, s)?;
     }
 
-    for (name, v) in [("id", &ids), ("cell", &cells)] {
+    for (name, v) in [("id", &ids), ("cell", &field)] {
         let mut s = list_header("labelField", &location, name, n);
         for x in v {
             let _ = writeln!(s, "{x}");

@@ -71,7 +71,11 @@ pub fn write_state(world: &World, dir: &Path) -> Result<()> {
         write_vtk(&world.particles, &dir.join("particles.vtk"))?;
     }
     if let Some(name) = &world.settings.output.cloud {
-        crate::io::cloud::write_cloud(&world.particles, crate::io::cloud::time_dir_of(dir), name)?;
+        let time_dir = crate::io::cloud::time_dir_of(dir);
+        crate::io::cloud::write_cloud(&world.particles, time_dir, name)?;
+        if let Some(d) = &world.decomposition {
+            crate::io::cloud::write_decomposed_clouds(&world.particles, d, time_dir, name)?;
+        }
     }
     let path = dir.join("state.json");
     let tmp = dir.join("state.json.tmp");
