@@ -1091,77 +1091,77 @@ void Foam::demCoupling::evolve
         return;
     }
 
-    if (parallel_)
-    {
-        // The master's DEM moves the particles in the fluid gathered there
-        const vectorField UG(gatherCells(U.primitiveField()));
-        const vectorField gradpG(gatherCells(gradp.primitiveField()));
-        const vectorField curlG
-        (
-            needsCurl ? gatherCells(tcurlU().primitiveField()) : vectorField()
-        );
-        const scalar nuMean = gAverage(nu.primitiveField());
-        const auto start = std::chrono::steady_clock::now();
-        if (Pstream::master())
-        {
-            RdemFluid f;
-            f.u = reinterpret_cast<const double*>(UG.cdata());
-            f.grad_p = reinterpret_cast<const double*>(gradpG.cdata());
-            f.curl_u =
-                needsCurl ? reinterpret_cast<const double*>(curlG.cdata()) : nullptr;
-            f.n_cells = globalMesh_->nCells();
-            f.rho = rho.value();
-            f.nu = nuMean;
-            {
-                fpeGuard guard;
-                check
-                (
-                    lib_.world_evolve(world_, &f, mesh_.time().deltaTValue()),
-                    "rdem_world_evolve"
-                );
-            }
-            check
-            (
-                lib_.world_set_time(world_, mesh_.time().value()),
-                "rdem_world_set_time"
-            );
-        }
-        fetchExchange(alphaUpdate::filter);
-        demTime_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        printStep(voidfraction_);
-        return;
-    }
-
-    RdemFluid f;
-    f.u = reinterpret_cast<const double*>(U.primitiveField().cdata());
-    f.grad_p = reinterpret_cast<const double*>(gradp.primitiveField().cdata());
-    f.curl_u =
-        needsCurl
-      ? reinterpret_cast<const double*>(tcurlU().primitiveField().cdata())
-      : nullptr;
-    f.n_cells = mesh_.nCells();
-    f.rho = rho.value();
-    f.nu = gAverage(nu.primitiveField());
+    // The DEM moves the particles in the fluid as it is now; in a
+    // decomposed run, in the fluid gathered on the master
+    const vectorField UG(gatherCells(U.primitiveField()));
+    const vectorField gradpG(gatherCells(gradp.primitiveField()));
+    const vectorField curlG
+    (
+        needsCurl ? gatherCells(tcurlU().primitiveField()) : vectorField()
+    );
+    const scalar nuMean = gAverage(nu.primitiveField());
 
     const auto start = std::chrono::steady_clock::now();
+    if (demHere())
     {
-        fpeGuard guard;
+        const char* call = "";
         check
         (
-            lib_.world_evolve(world_, &f, mesh_.time().deltaTValue()),
-            "rdem_world_evolve"
+            advance
+            (
+                fluidFields(UG, gradpG, curlG, rho.value(), nuMean),
+                mesh_.time().deltaTValue(),
+                mesh_.time().value(),
+                call
+            ),
+            call
         );
     }
-    check
-    (
-        lib_.world_set_time(world_, mesh_.time().value()),
-        "rdem_world_set_time"
-    );
-
     fetchExchange(alphaUpdate::filter);
     demTime_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     printStep(voidfraction_);
+}
+
+
+RdemFluid Foam::demCoupling::fluidFields
+(
+    const vectorField& U,
+    const vectorField& gradp,
+    const vectorField& curlU,
+    const scalar rho,
+    const scalar nu
+) const
+{
+    RdemFluid f;
+    f.u = reinterpret_cast<const double*>(U.cdata());
+    f.grad_p = reinterpret_cast<const double*>(gradp.cdata());
+    f.curl_u =
+        curlU.empty() ? nullptr : reinterpret_cast<const double*>(curlU.cdata());
+    f.n_cells = U.size();
+    f.rho = rho;
+    f.nu = nu;
+    return f;
+}
+
+
+RdemStatus Foam::demCoupling::advance
+(
+    const RdemFluid& f,
+    const scalar dt,
+    const scalar t,
+    const char*& call
+)
+{
+    fpeGuard guard;
+    call = "rdem_world_evolve";
+    RdemStatus status = lib_.world_evolve(world_, &f, dt);
+    if (status == RdemOk)
+    {
+        call = "rdem_world_set_time";
+        status = lib_.world_set_time(world_, t);
+    }
+    return status;
 }
 
 
@@ -1192,27 +1192,14 @@ void Foam::demCoupling::launch
 
     // The DEM moves the particles in the fluid as it is now: copies, since
     // the fluid solve changes U meanwhile
-    auto copy = [](const vectorField& from, std::vector<double>& to)
-    {
-        const double* p = reinterpret_cast<const double*>(from.cdata());
-        to.assign(p, p + 3*from.size());
-    };
-    copy(U.primitiveField(), uBuf_);
-    copy(gradp.primitiveField(), gradpBuf_);
-    if (tcurlU.valid())
-    {
-        copy(tcurlU().primitiveField(), curlBuf_);
-    }
-    else
-    {
-        curlBuf_.clear();
-    }
-    asyncFluid_.u = uBuf_.data();
-    asyncFluid_.grad_p = gradpBuf_.data();
-    asyncFluid_.curl_u = tcurlU.valid() ? curlBuf_.data() : nullptr;
-    asyncFluid_.n_cells = mesh_.nCells();
-    asyncFluid_.rho = rho.value();
-    asyncFluid_.nu = gAverage(nu.primitiveField());
+    uBuf_ = U.primitiveField();
+    gradpBuf_ = gradp.primitiveField();
+    curlBuf_ = tcurlU.valid() ? tcurlU().primitiveField() : vectorField();
+    asyncFluid_ =
+        fluidFields
+        (
+            uBuf_, gradpBuf_, curlBuf_, rho.value(), gAverage(nu.primitiveField())
+        );
     asyncDt_ = mesh_.time().deltaTValue();
     asyncTime_ = mesh_.time().value();
     asyncStatus_ = RdemOk;
@@ -1223,15 +1210,8 @@ void Foam::demCoupling::launch
     (
         [this]()
         {
-            fpeGuard guard;
             const auto start = std::chrono::steady_clock::now();
-            asyncCall_ = "rdem_world_evolve";
-            asyncStatus_ = lib_.world_evolve(world_, &asyncFluid_, asyncDt_);
-            if (asyncStatus_ == RdemOk)
-            {
-                asyncCall_ = "rdem_world_set_time";
-                asyncStatus_ = lib_.world_set_time(world_, asyncTime_);
-            }
+            asyncStatus_ = advance(asyncFluid_, asyncDt_, asyncTime_, asyncCall_);
             if (asyncStatus_ != RdemOk)
             {
                 // The library keeps its last error per thread: take it here

@@ -47,7 +47,6 @@ SourceFiles
 
 #include <string>
 #include <thread>
-#include <vector>
 
 namespace Foam
 {
@@ -143,9 +142,9 @@ class demCoupling
         //- With concurrentDem: the DEM step in flight, the fluid it moves
         //  in (copies: the fluid solve changes U meanwhile) and its outcome
         std::thread worker_;
-        std::vector<double> uBuf_;
-        std::vector<double> gradpBuf_;
-        std::vector<double> curlBuf_;
+        vectorField uBuf_;
+        vectorField gradpBuf_;
+        vectorField curlBuf_;
         RdemFluid asyncFluid_;
         scalar asyncDt_;
         scalar asyncTime_;
@@ -233,6 +232,26 @@ class demCoupling
         //- Parallel, not the master: sleep until the master sends (its DEM
         //  step is done)
         void waitForMaster() const;
+
+        //- The fluid the DEM is handed (curlU empty: none)
+        RdemFluid fluidFields
+        (
+            const vectorField& U,
+            const vectorField& gradp,
+            const vectorField& curlU,
+            const scalar rho,
+            const scalar nu
+        ) const;
+
+        //- One DEM step of dt in the fluid f, its time set to t after;
+        //  call: the library function that failed, if any
+        RdemStatus advance
+        (
+            const RdemFluid& f,
+            const scalar dt,
+            const scalar t,
+            const char*& call
+        );
 
         //- The DEM line of the log, after a step (alpha: the DEM's void
         //  fraction of that step)
