@@ -90,6 +90,25 @@ shared_run_key() {
     } | sha256sum | cut -c1-16
 }
 
+# Copy a run's 0/, its time T, constant/ and system/ from SRC to DST, set to
+# restart from T (startFrom latestTime): restart_copy SRC DST T.
+restart_copy() {
+    local src=$1 dst=$2 t=$3
+    mkdir -p "$dst"
+    cp -r "$src/0" "$src/$t" "$src/constant" "$src/system" "$dst"/
+    foamDictionary -entry startFrom -set latestTime "$dst/system/controlDict" >/dev/null
+}
+
+# Status 0 when two DEM states (dem/state.json) hold the same particles with
+# the same positions and velocities, to the last bit.
+same_dem_state() {
+    python3 - "$1" "$2" <<'PY'
+import json, sys
+s, r = (json.load(open(f))["particles"] for f in sys.argv[1:3])
+sys.exit(0 if s["id"] == r["id"] and s["pos"] == r["pos"] and s["vel"] == r["vel"] else 1)
+PY
+}
+
 # Run a program in a case folder, output to log.NAME; returns its exit code.
 run_in() {
     local dir=$1 app=$2; shift 2

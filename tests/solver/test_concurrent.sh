@@ -71,22 +71,13 @@ fi
 
 # The restart from t = 0.01, with and without the fields for the coming step
 b=$SCRATCH/restarted
-mkdir -p "$b"
-cp -r "$a/0" "$a/0.01" "$a/constant" "$a/system" "$b"/
-foamDictionary -entry startFrom -set latestTime "$b/system/controlDict" >/dev/null
+restart_copy "$a" "$b" 0.01
 run_in "$b" demPimpleFoam ||
     { not_ok "restarted concurrent run" "$(tail -15 "$b/log.demPimpleFoam")"; finish; }
 grep -q "fields for the coming step read from" "$b/log.demPimpleFoam" &&
     ok "the restart reads the fields for the coming step" ||
     not_ok "the restart reads the fields for the coming step" "$(grep -i concurrent "$b/log.demPimpleFoam" | head -3)"
-same_state() {
-    python3 - "$1" "$2" <<'PY'
-import json, sys
-s, r = (json.load(open(f))["particles"] for f in sys.argv[1:3])
-sys.exit(0 if s["id"] == r["id"] and s["pos"] == r["pos"] and s["vel"] == r["vel"] else 1)
-PY
-}
-if same_state "$a/0.02/dem/state.json" "$b/0.02/dem/state.json" &&
+if same_dem_state "$a/0.02/dem/state.json" "$b/0.02/dem/state.json" &&
    cmp -s "$a/0.02/voidfraction" "$b/0.02/voidfraction" && cmp -s "$a/0.02/U" "$b/0.02/U"; then
     ok "the restarted concurrent run ends in the straight run's state (particles, voidfraction and U identical)"
 else
@@ -95,10 +86,8 @@ else
 fi
 
 c=$SCRATCH/restarted-without-next
-mkdir -p "$c"
-cp -r "$a/0" "$a/0.01" "$a/constant" "$a/system" "$c"/
+restart_copy "$a" "$c" 0.01
 rm "$c"/0.01/*Next
-foamDictionary -entry startFrom -set latestTime "$c/system/controlDict" >/dev/null
 if run_in "$c" demPimpleFoam && ! cmp -s "$a/0.02/U" "$c/0.02/U"; then
     ok "control: without the fields for the coming step the restart does not continue exactly"
 else

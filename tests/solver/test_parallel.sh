@@ -10,6 +10,10 @@
 scratch
 command -v mpirun >/dev/null || { not_ok "mpirun is installed (Debian's openmpi-bin)"; finish; }
 export OMPI_MCA_btl_vader_single_copy_mechanism=none   # no CMA in containers
+par_run() {   # par_run CASE N: mpirun -np N demPimpleFoam -parallel in CASE, log.demPimpleFoam
+    (cd "$1" && timeout 600 mpirun --allow-run-as-root --oversubscribe --bind-to none -np "$2" \
+        demPimpleFoam -parallel > log.demPimpleFoam 2>&1)
+}
 par() {   # par CASE N: decompose into N (simple), run, log.demPimpleFoam
     local case=$1 n=$2 split
     case $n in 2) split="(2 1 1)" ;; 4) split="(2 2 1)" ;; esac
@@ -19,9 +23,7 @@ numberOfSubdomains $n;
 method          simple;
 coeffs          { n $split; }
 EOF
-    run_in "$case" decomposePar -force &&
-    (cd "$case" && timeout 600 mpirun --allow-run-as-root --oversubscribe --bind-to none -np "$n" \
-        demPimpleFoam -parallel > log.demPimpleFoam 2>&1)
+    run_in "$case" decomposePar -force && par_run "$case" "$n"
 }
 
 # The short orifice run to t = 0.01 s (133 particles), with the fluid's
@@ -88,40 +90,9 @@ done
 # OpenFOAM reader counts them in the decomposed and the reconstructed case.
 c4=$SCRATCH/ranks4
 if [ -f "$c4/0.01/dem/state.json" ]; then
-    python3 - "$c4" 0.01 <<'PY'
-import glob, json, re, sys
-case, t = sys.argv[1], sys.argv[2]
-def labels(path):
-    text = open(path).read()
-    m = re.search(r"\n(\d+)\s*\n\(", text)
-    return [int(x) for x in text[m.end():].split(")")[0].split()[: int(m.group(1))]]
-st = json.load(open(f"{case}/{t}/dem/state.json"))["particles"]
-ids = []
-for d in sorted(glob.glob(f"{case}/processor*/{t}/lagrangian/demCloud")):
-    ids += labels(f"{d}/id")
-held = sum(1 for d in glob.glob(f"{case}/processor*/{t}/lagrangian/demCloud") if labels(f"{d}/id"))
-ok = sorted(ids) == sorted(st["id"]) and held >= 2
-print(f"{'ok' if ok else 'not ok'} - 4 ranks: the processors' clouds hold the state's {len(st['id'])} particles once each "
-      f"({len(ids)} in {held} processors)")
-sys.exit(0 if ok else 1)
-PY
-    [ $? -eq 0 ] || FAILED=1
+    python3 "$TESTS_DIR/solver/check_cloud.py" processors "$c4" 0.01 "4 ranks" || FAILED=1
     if run_in "$c4" reconstructPar -time 0.01; then
-        python3 - "$c4" 0.01 <<'PY'
-import json, re, sys
-case, t = sys.argv[1], sys.argv[2]
-def labels(path):
-    text = open(path).read()
-    m = re.search(r"\n(\d+)\s*\n\(", text)
-    return [int(x) for x in text[m.end():].split(")")[0].split()[: int(m.group(1))]]
-st = json.load(open(f"{case}/{t}/dem/state.json"))["particles"]
-d = f"{case}/{t}/lagrangian/demCloud"
-pairs = sorted(zip(labels(f"{d}/id"), labels(f"{d}/cell")))
-ok = pairs == sorted(zip(st["id"], st["cell"]))
-print(f"{'ok' if ok else 'not ok'} - 4 ranks, reconstructPar: the case's cloud has the state's {len(st['id'])} particles in their cells")
-sys.exit(0 if ok else 1)
-PY
-        [ $? -eq 0 ] || FAILED=1
+        python3 "$TESTS_DIR/solver/check_cloud.py" reconstructed "$c4" 0.01 "4 ranks" || FAILED=1
     else
         not_ok "reconstructPar of the 4-rank run" "$(tail -5 "$c4/log.reconstructPar")"
     fi
@@ -168,14 +139,9 @@ for p in 0 1; do
     cp -r "$c/processor$p/constant" "$c/processor$p/0.005" "$r/processor$p/"
 done
 foamDictionary -entry startFrom -set latestTime "$r/system/controlDict" >/dev/null
-if (cd "$r" && timeout 600 mpirun --allow-run-as-root --oversubscribe --bind-to none -np 2 \
-        demPimpleFoam -parallel > log.demPimpleFoam 2>&1) &&
+if par_run "$r" 2 &&
    grep -q "DEM: restarting from" "$r/log.demPimpleFoam" &&
-   python3 - "$c/0.01/dem/state.json" "$r/0.01/dem/state.json" <<'PY' &&
-import json, sys
-s, r = (json.load(open(f))["particles"] for f in sys.argv[1:3])
-sys.exit(0 if s["id"] == r["id"] and s["pos"] == r["pos"] and s["vel"] == r["vel"] else 1)
-PY
+   same_dem_state "$c/0.01/dem/state.json" "$r/0.01/dem/state.json" &&
    cmp -s "$c/processor1/0.01/U" "$r/processor1/0.01/U"; then
     ok "a 2-rank run restarted at t = 0.005 s ends in the straight run's state (DEM state and U identical)"
 else
@@ -212,9 +178,7 @@ fi
 for t in settlingSphere voidfraction; do
     c=$SCRATCH/$t
     cp -r "$REPO/tutorials/$t" "$c"
-    if run_in "$c" blockMesh && run_in "$c" decomposePar &&
-       (cd "$c" && timeout 600 mpirun --allow-run-as-root --oversubscribe --bind-to none -np 2 \
-            demPimpleFoam -parallel > log.demPimpleFoam 2>&1) &&
+    if run_in "$c" blockMesh && run_in "$c" decomposePar && par_run "$c" 2 &&
        run_in "$c" reconstructPar &&
        { [ $t != voidfraction ] || run_in "$c" postProcess -func writeCellVolumes; } &&
        out=$(cd "$c" && python3 check.py . 2>&1); then

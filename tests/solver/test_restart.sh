@@ -8,9 +8,7 @@ a=$SCRATCH/straight
 short_coupled_run "$a" || finish
 
 b=$SCRATCH/restarted
-mkdir -p "$b"
-cp -r "$a/0" "$a/0.01" "$a/constant" "$a/system" "$b"/
-foamDictionary -entry startFrom -set latestTime "$b/system/controlDict" >/dev/null
+restart_copy "$a" "$b" 0.01
 run_in "$b" demPimpleFoam ||
     { not_ok "restarted run" "$(tail -15 "$b/log.demPimpleFoam")"; finish; }
 grep -q "DEM: restarting from" "$b/log.demPimpleFoam" &&
@@ -50,14 +48,12 @@ fi
 # particle twice is refused with that particle.
 for fault in "no state.json" "no dem folder" "state.json a folder"; do
     c=$SCRATCH/missing.${fault// /_}
-    mkdir -p "$c"
-    cp -r "$a/0" "$a/0.01" "$a/constant" "$a/system" "$c"/
+    restart_copy "$a" "$c" 0.01
     case $fault in
         "no state.json") rm "$c/0.01/dem/state.json" ;;
         "no dem folder") rm -r "$c/0.01/dem" ;;
         "state.json a folder") rm "$c/0.01/dem/state.json"; mkdir "$c/0.01/dem/state.json" ;;
     esac
-    foamDictionary -entry startFrom -set latestTime "$c/system/controlDict" >/dev/null
     if run_in "$c" demPimpleFoam; then
         not_ok "restart with $fault is refused" "the run went on: $(grep '^DEM: particles' "$c/log.demPimpleFoam" | head -1)"
     elif grep -q "0.01/dem/state.json" "$c/log.demPimpleFoam" && grep -q "startEmpty" "$c/log.demPimpleFoam" &&
@@ -77,8 +73,7 @@ else
 fi
 
 c=$SCRATCH/duplicate
-mkdir -p "$c"
-cp -r "$a/0" "$a/0.01" "$a/constant" "$a/system" "$c"/
+restart_copy "$a" "$c" 0.01
 python3 - "$c/0.01/dem/state.json" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
@@ -86,7 +81,6 @@ s["particles"]["id"][1] = s["particles"]["id"][0]
 json.dump(s, open(sys.argv[1], "w"))
 PY
 dup=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['particles']['id'][0])" "$c/0.01/dem/state.json")
-foamDictionary -entry startFrom -set latestTime "$c/system/controlDict" >/dev/null
 if ! run_in "$c" demPimpleFoam && grep -q "particle id $dup appears twice" "$c/log.demPimpleFoam"; then
     ok "a restart state with a repeated particle id is refused, naming it"
 else
@@ -102,11 +96,7 @@ cp -r "$a/0" "$a/0.01" "$a/0.02" "$a/constant" "$a/system" "$c"/
 rm -r "$c/0.02/dem" "$c/0.02/lagrangian"
 if (cd "$c" && "$REPO/etc/plugRun" --restart --no-plots > log.allrun 2>&1) &&
    [ -d "$c/0.02.incomplete" ] && grep -q "continuing from t = 0.01" "$c/log.allrun" &&
-   python3 - "$a/0.02/dem/state.json" "$c/0.02/dem/state.json" <<'PY'
-import json, sys
-s, r = (json.load(open(f))["particles"] for f in sys.argv[1:3])
-sys.exit(0 if s["id"] == r["id"] and s["pos"] == r["pos"] and s["vel"] == r["vel"] else 1)
-PY
+   same_dem_state "$a/0.02/dem/state.json" "$c/0.02/dem/state.json"
 then
     ok "Allrun --restart after a kill mid-write continues from the latest complete time to the straight run's state"
 else
