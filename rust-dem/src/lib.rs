@@ -31,6 +31,7 @@ pub mod diagnostics;
 pub mod geometry;
 pub mod particles;
 pub mod world;
+pub mod parallel;
 
 // Settings, files, the plug monitor, the C ABI.
 pub mod config;

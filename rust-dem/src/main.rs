@@ -93,15 +93,61 @@ fn mpi_world_size() -> Option<usize> {
         .find(|&n| n > 1)
 }
 
-fn run(case: &Path, opts: RunOptions) -> Result<()> {
-    // N copies of a whole run would write the same files at once.
-    if let Some(n) = mpi_world_size() {
+/// The split of a decomposed DEM-only run over `ranks` processes, from
+/// the case's system/decomposeParDict: `n (nx ny nz)` equal boxes of the
+/// mesh's bounding box (methods simple and hierarchical; docs/parallel.md).
+fn decomposition_of(case: &Path, ranks: usize) -> Result<[usize; 3]> {
+    let path = case.join("system").join("decomposeParDict");
+    let d = Dict::read_file(&path).map_err(|e| {
+        DemError::Input(format!(
+            "{e}\n(a DEM-only run under mpirun takes its split from system/decomposeParDict: \
+             numberOfSubdomains {ranks}; method simple; coeffs {{ n (nx ny nz); }})"
+        ))
+    })?;
+    let n_sub: usize = d.value("numberOfSubdomains")?;
+    if n_sub != ranks {
         return Err(DemError::Input(format!(
-            "started by mpirun as one of {n} processes: the DEM-only runner does not decompose a scene yet \
-             (docs/parallel.md), and {n} copies would write the same files; run it as one process, \
-             with --threads N for the cores"
+            "{}: numberOfSubdomains {n_sub}, but mpirun started {ranks} processes: make them agree",
+            d.place_of("numberOfSubdomains")
         )));
     }
+    let method: String = d.value("method")?;
+    if method != "simple" && method != "hierarchical" {
+        return Err(DemError::Input(format!(
+            "{}: method '{method}': the DEM-only runner cuts the domain into equal boxes; \
+             allowed: simple, hierarchical (with n (nx ny nz) in coeffs or {method}Coeffs)",
+            d.place_of("method")
+        )));
+    }
+    let own = format!("{method}Coeffs");
+    let Some(coeffs) = d.sub_dict("coeffs").or_else(|| d.sub_dict(&own)) else {
+        return Err(DemError::Input(format!("{}: method {method} needs a dictionary 'coeffs' (or '{own}') with n (nx ny nz)", d.place())));
+    };
+    let n: Vec<usize> = coeffs.value("n")?;
+    if n.len() != 3 || n.iter().any(|&k| k == 0) || n.iter().product::<usize>() != ranks {
+        return Err(DemError::Input(format!(
+            "{}: n {n:?} must be three positive counts whose product is numberOfSubdomains {ranks}",
+            coeffs.place_of("n")
+        )));
+    }
+    Ok([n[0], n[1], n[2]])
+}
+
+fn run(case: &Path, opts: RunOptions) -> Result<()> {
+    // Under mpirun the scene is decomposed over the processes (parallel.rs).
+    let ranks = mpi_world_size();
+    #[cfg(not(feature = "mpi"))]
+    if let Some(n) = ranks {
+        return Err(DemError::Input(format!(
+            "started by mpirun as one of {n} processes, but this rust-dem was built without MPI \
+             (cargo's --no-default-features); build it with the default features, or run it as one process"
+        )));
+    }
+    #[cfg(feature = "mpi")]
+    let universe = match ranks {
+        Some(_) => Some(rust_dem::parallel::Universe::start()?),
+        None => None,
+    };
     let mut settings = rust_dem::config::Settings::read_case(case)?;
     if let Some(n) = opts.threads {
         settings.threads = n;
@@ -156,47 +202,96 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
     } else {
         world.time = start;
     }
-    let mut series = TimeSeries::open(case, &start_name)?;
-    eprintln!(
+    #[cfg(feature = "mpi")]
+    if let Some(u) = &universe {
+        let comm = u.world();
+        let n = decomposition_of(case, comm.size())?;
+        world.decompose(comm, n)?;
+    }
+    let decomposed = world.parallel.as_ref().map(|p| (p.comm.rank(), p.comm.size()));
+    let master = decomposed.is_none_or(|(r, _)| r == 0);
+    let mut series = if master { Some(TimeSeries::open(case, &start_name)?) } else { None };
+    let total = world.figures().particles;
+    if let Some((_, size)) = decomposed {
+        let n = world.parallel.as_ref().map_or([1; 3], |p| p.domain.n);
+        if master {
+            eprintln!("rust-dem run: the DEM decomposed over {size} processes, {n:?} equal boxes of the mesh's bounding box (system/decomposeParDict)");
+        }
+    }
+    if master {
+        eprintln!(
         "rust-dem run: {} from t = {start} to {end} s, step {step} s ({} DEM sub-steps of at most {:e} s), writing every {write} s; {} particles",
         case.display(),
         (step / world.dem_dt).ceil(),
         world.dem_dt,
-        world.particles.len()
+        total
     );
+    }
 
     let clock = Instant::now();
     let mut last_report = 0.0;
     let mut particle_steps = 0.0f64;
     let mut next_write = start + write;
-    while world.time < end - 1e-9 * step {
-        let dt = step.min(end - world.time);
-        world.evolve(dt)?;
-        particle_steps += world.particles.len() as f64 * world.stats.substeps as f64;
-        series.append(&world)?;
-        if world.time >= next_write - 1e-9 * step || world.time >= end - 1e-9 * step {
-            let dir: PathBuf = case.join(time_name(world.time)).join("dem");
-            io::write_state(&world, &dir)?;
-            next_write += write;
+    let mut figures = world.figures();
+    let mut steps = || -> Result<()> {
+        while world.time < end - 1e-9 * step {
+            let dt = step.min(end - world.time);
+            world.evolve(dt)?;
+            figures = world.figures();
+            particle_steps += figures.particles as f64 * world.stats.substeps as f64;
+            if let Some(s) = series.as_mut() {
+                s.append_figures(&figures)?;
+            }
+            if world.time >= next_write - 1e-9 * step || world.time >= end - 1e-9 * step {
+                let dir: PathBuf = case.join(time_name(world.time)).join("dem");
+                io::write_state(&world, &dir)?;
+                next_write += write;
+            }
+            let wall = clock.elapsed().as_secs_f64();
+            if master && wall - last_report >= 2.0 {
+                last_report = wall;
+                eprintln!(
+                    "  t = {:.6} of {end} s, particles {}, contacts {}, max overlap/r {:.3}, {:.2} M particle-steps/s",
+                    world.time,
+                    figures.particles,
+                    figures.contacts,
+                    figures.max_overlap_ratio,
+                    particle_steps / wall / 1e6
+                );
+            }
         }
-        let wall = clock.elapsed().as_secs_f64();
-        if wall - last_report >= 2.0 {
-            last_report = wall;
-            eprintln!(
-                "  t = {:.6} of {end} s, particles {}, contacts {}, max overlap/r {:.3}, {:.2} M particle-steps/s",
-                world.time,
-                world.particles.len(),
-                world.stats.contacts,
-                world.stats.max_overlap_ratio,
-                particle_steps / wall / 1e6
+        Ok(())
+    };
+    if let Err(e) = steps() {
+        // One rank's error would leave the others waiting for it forever.
+        if let (Some(par), Some((rank, size))) = (world.parallel.as_ref(), decomposed) {
+            eprintln!("rust-dem run: error on process {rank} of {size}: {e}");
+            par.comm.abort(1);
+        }
+        return Err(e);
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    if let Some(par) = world.parallel.as_ref() {
+        // The decomposition's own figures, summed over the processes.
+        let mut v = [par.migrated as f64, par.forward_words as f64, (world.particles.len() - par.owned) as f64];
+        par.comm.sum(&mut v);
+        let (redistributions, forwards) = (par.redistributions, par.forwards.max(1));
+        if master {
+            say!(
+                "rust-dem run: decomposed: {} migrations, {redistributions} redistributions, {:.0} ghosts at the end, {:.1} KiB of ghost updates per sub-step (all processes)",
+                v[0],
+                v[2],
+                v[1] * 8.0 / 1024.0 / forwards as f64
             );
         }
     }
-    let wall = clock.elapsed().as_secs_f64();
+    if !master {
+        return Ok(());
+    }
     say!(
         "rust-dem run: done, t = {} s, {} particles, {:.3} s wall, {:.3e} particle-steps, {:.3} M particle-steps/s, {} neighbour-list builds",
         world.time,
-        world.particles.len(),
+        figures.particles,
         wall,
         particle_steps,
         particle_steps / wall.max(1e-9) / 1e6,

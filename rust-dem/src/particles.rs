@@ -83,6 +83,23 @@ impl Particles {
         self.wake.push(Wake::default());
     }
 
+    /// Keep the first `n` particles only.
+    pub fn truncate(&mut self, n: usize) {
+        let Particles { id, pos, vel, omega, radius, mass, force, torque, cell, damping, disp, wake } = self;
+        id.truncate(n);
+        pos.truncate(n);
+        vel.truncate(n);
+        omega.truncate(n);
+        radius.truncate(n);
+        mass.truncate(n);
+        force.truncate(n);
+        torque.truncate(n);
+        cell.truncate(n);
+        damping.truncate(n);
+        disp.truncate(n);
+        wake.truncate(n);
+    }
+
     /// Remove the particles whose flag is set, keeping the order of the rest.
     pub fn retain(&mut self, remove: &[bool]) {
         fn keep<T: Clone>(v: &mut Vec<T>, remove: &[bool]) {

@@ -100,6 +100,10 @@ pub struct World {
     /// A decomposed run's split of the mesh (set by the solver): the cloud
     /// is written per processor too.
     pub decomposition: Option<crate::io::cloud::Decomposition>,
+    /// This rank's part when the DEM itself is decomposed over MPI ranks
+    /// (the DEM-only runner under mpirun; parallel.rs): the particles are
+    /// `[owned | ghosts]`.
+    pub parallel: Option<crate::parallel::Decomposed>,
     /// Statistics.
     pub stats: Stats,
     /// Time per stage.
@@ -196,6 +200,7 @@ impl World {
             void_fraction_on: true,
             monitor_state: None,
             decomposition: None,
+            parallel: None,
             stats: Stats::default(),
             timers: StageTimers::default(),
             guards: Guards::default(),
@@ -516,7 +521,7 @@ impl World {
                     wake_refresh(&mut self.particles, geo, k, &self.fluid);
                 }
             }
-            self.compute_forces(geo, h);
+            self.compute_forces(geo, h)?;
             let fraction = self.dem_dt / self.settings.particles.rayleigh_time();
             overlap::check_limit(self.last_overlap_ratio, &self.particles, geo, self.time, fraction, &self.settings.source)?;
             if exchange {
@@ -537,7 +542,11 @@ impl World {
         // Without fluid forces cells are needed only once per CFD step (for
         // the void fraction and removal at outlets).
         let t0 = std::time::Instant::now();
-        let removed = cells::locate(&mut self.particles, &mut self.contacts, geo, self.time);
+        let owned = self.owned();
+        let removed = cells::locate(&mut self.particles, &mut self.contacts, geo, self.time, owned);
+        if let Some(par) = self.parallel.as_mut() {
+            par.owned -= (removed.outflow + removed.lost) as usize;
+        }
         self.stats.removed += removed.outflow;
         self.stats.lost += removed.lost;
         let t0 = lap(&mut self.timers.locate, t0);
@@ -588,7 +597,8 @@ impl World {
         self.stats.injected += placed as u64;
         if placed > 0 {
             // New particles get their forces before the first half kick.
-            self.compute_forces(geo, 0.0);
+            // (Injection is refused in a decomposed run: this is serial.)
+            let _ = self.compute_forces(geo, 0.0);
         }
     }
 
@@ -613,7 +623,11 @@ impl World {
     /// counted as lost; the fastest one faster than `watch` [m/s] has its
     /// speed checked against the step ([`Guards::check_step`]).
     fn drift(&mut self, geo: &Geometry, k: f64, h: f64, watch: f64) -> Result<()> {
-        let flags = verlet::kick_drift(&mut self.particles, &self.contacts, geo, self.last_overlap_ratio, k, h, watch);
+        let mut flags = verlet::kick_drift(&mut self.particles, &self.contacts, geo, self.last_overlap_ratio, k, h, watch);
+        // A ghost's drift is replaced by its owner's before the next force
+        // evaluation; only the owner acts on what its drift found.
+        let owned = self.owned();
+        flags.retain(|f| f.i < owned);
         if let Some(f) = flags.iter().find(|f| !f.finite) {
             return Err(self.non_finite(f.i));
         }
@@ -627,6 +641,9 @@ impl World {
         let lost = verlet::remove_tunnelled(&mut self.particles, &mut self.contacts, geo, &flags, self.time + h, h);
         self.stats.lost += lost;
         self.guards.crossings += lost;
+        if let Some(par) = self.parallel.as_mut() {
+            par.owned -= lost as usize;
+        }
         if let Some(fast) = fastest {
             let tr = self.settings.particles.rayleigh_time();
             self.guards.check_step(&fast, h, &self.laws.pair.normal, &self.laws.wall.normal, tr, self.time + h)?;
@@ -637,17 +654,31 @@ impl World {
     /// Broad phase (a rebuild when particles moved far enough), then the
     /// narrow phase with the contact, fluid and body forces at the current
     /// positions, for a sub-step of `h` [s] (0: after an insertion).
-    fn compute_forces(&mut self, geo: &Geometry, h: f64) {
+    fn compute_forces(&mut self, geo: &Geometry, h: f64) -> Result<()> {
         let skin = self.settings.skin;
         let t0 = std::time::Instant::now();
-        // After a restart the first build restores the lists of the run that
-        // wrote the state; that run may have rebuilt them right here.
-        while self.contacts.needs_rebuild(&self.particles.pos, &geo.per) {
-            let skins = self.settings.adaptive_skin.then(|| particle_skins(&self.particles.vel, skin, self.dem_dt));
-            if !self.contacts.rebuild(&mut self.particles, &geo.walls, skin, skins.as_deref(), &geo.per) {
-                break;
+        if let Some(par) = self.parallel.as_mut() {
+            // Decomposed: one rebuild on every rank when one needs it (with
+            // the migration and the new ghosts), else the ghosts' update.
+            let local = par.needs_rebuild(&self.contacts, &self.particles, &geo.per);
+            if par.comm.any(local) {
+                let adaptive = self.settings.adaptive_skin.then_some(self.dem_dt);
+                let skins = par.redistribute(&mut self.particles, &mut self.contacts, &geo.per, skin, adaptive)?;
+                self.contacts.rebuild(&mut self.particles, &geo.walls, skin, skins.as_deref(), &geo.per);
+            } else {
+                par.forward(&mut self.particles)?;
+            }
+        } else {
+            // After a restart the first build restores the lists of the run that
+            // wrote the state; that run may have rebuilt them right here.
+            while self.contacts.needs_rebuild(&self.particles.pos, &geo.per) {
+                let skins = self.settings.adaptive_skin.then(|| particle_skins(&self.particles.vel, skin, self.dem_dt));
+                if !self.contacts.rebuild(&mut self.particles, &geo.walls, skin, skins.as_deref(), &geo.per) {
+                    break;
+                }
             }
         }
+        let owned = self.owned();
         let t0 = lap(&mut self.timers.neighbour_list, t0);
         let inp = ForceInputs {
             centres: &geo.mesh.cell_centres,
@@ -660,6 +691,7 @@ impl World {
             fluid_props: &self.fluid.props,
             dt: h,
             wake_on: self.wake_kernel.is_some(),
+            owned,
         };
         let st = forces::evaluate(&mut self.particles, &mut self.contacts, &mut self.scratch, &inp);
         lap(&mut self.timers.forces, t0);
@@ -671,6 +703,88 @@ impl World {
         }
         self.warnings.after_forces(&st, self.time, h);
         self.last_overlap_ratio = st.max_overlap_ratio;
+        Ok(())
+    }
+
+    /// Decompose the DEM over the ranks of `comm`: `n` equal boxes per axis
+    /// over the mesh's bounding box, one per rank. Every rank holds the
+    /// whole scene when it is called (as read from the case or a state);
+    /// each keeps what its box owns. Counters of the scene (injected,
+    /// removed, lost) stay with rank 0, so that their sums are the scene's.
+    pub fn decompose(&mut self, comm: crate::parallel::Comm, n: [usize; 3]) -> Result<()> {
+        let Some(geo) = self.geometry.as_ref() else {
+            return Err(DemError::State("decompose called before the mesh was set".into()));
+        };
+        let src = self.settings.source.display().to_string();
+        if self.injector.is_some() {
+            return Err(DemError::Input(format!(
+                "{src}: 'injection' in a decomposed DEM-only run is not built yet (docs/parallel.md):                  give the particles with initialParticles, or run it as one process (with --threads N)"
+            )));
+        }
+        if self.wake_kernel.is_some() {
+            return Err(DemError::Input(format!(
+                "{src}: coupling.selfInducedKernel is not built for a decomposed DEM (docs/parallel.md): remove it, or run as one process"
+            )));
+        }
+        let domain = crate::parallel::Domain::new(n, geo.per.lo, geo.per.len);
+        let mut par = crate::parallel::Decomposed::new(comm, domain)?;
+        par.keep_owned(&mut self.particles, &mut self.contacts);
+        self.contacts.keep_order = true;
+        if !par.comm.is_master() {
+            self.stats.injected = 0;
+            self.stats.removed = 0;
+            self.stats.lost = 0;
+            self.stats.damping_limited = 0;
+        }
+        self.parallel = Some(par);
+        Ok(())
+    }
+
+    /// Particles of this process that are its own (all but the ghosts of a
+    /// decomposed run).
+    pub fn owned(&self) -> usize {
+        self.parallel.as_ref().map_or(self.particles.len(), |p| p.owned)
+    }
+
+    /// The figures of the time series, of the whole scene: in a decomposed
+    /// run summed (or the largest) over the ranks, which must all call it.
+    pub fn figures(&self) -> crate::io::Figures {
+        let n = self.owned();
+        let p = &self.particles;
+        // As Particles::kinetic_energy sums it (+ 0.0: an empty sum is -0.0).
+        let ke = (0..n)
+            .map(|i| 0.5 * p.mass[i] * p.vel[i].norm_squared() + 0.5 * p.inertia(i) * p.omega[i].norm_squared())
+            .sum::<f64>()
+            + 0.0;
+        let s = &self.stats;
+        let mut f = crate::io::Figures {
+            time: self.time,
+            particles: n as u64,
+            injected: s.injected,
+            removed: s.removed,
+            lost: s.lost,
+            contacts: s.contacts as u64,
+            kinetic_energy: ke,
+            max_overlap_ratio: s.max_overlap_ratio,
+            volume: s.volume,
+            substeps: s.substeps,
+            damping_limited: s.damping_limited,
+        };
+        if let Some(par) = &self.parallel {
+            let mut sums = [f.particles as f64, f.injected as f64, f.removed as f64, f.lost as f64, f.contacts as f64, ke, f.damping_limited as f64];
+            par.comm.sum(&mut sums);
+            let mut top = [f.max_overlap_ratio];
+            par.comm.max(&mut top);
+            f.particles = sums[0] as u64;
+            f.injected = sums[1] as u64;
+            f.removed = sums[2] as u64;
+            f.lost = sums[3] as u64;
+            f.contacts = sums[4] as u64;
+            f.kinetic_energy = sums[5];
+            f.damping_limited = sums[6] as u64;
+            f.max_overlap_ratio = top[0];
+        }
+        f
     }
 
     /// Recompute the void fraction from the particle positions (after a

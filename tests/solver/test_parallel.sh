@@ -149,8 +149,9 @@ else
 fi
 
 # mpirun without -parallel would start N whole runs writing the same files:
-# refused, by the solver and by the DEM-only runner (which does not
-# decompose a scene yet), each naming what to do.
+# refused by the solver, naming what to do. The DEM-only runner decomposes a
+# scene under mpirun (test_dem_parallel.sh), but not yet one with injection:
+# refused, saying so.
 m=$SCRATCH/mistaken
 cp -r "$ser" "$m"
 rm -rf "$m"/0.* "$m"/postProcessing
@@ -162,11 +163,11 @@ else
     not_ok "mpirun -np 2 demPimpleFoam without -parallel is refused, naming decomposePar and -parallel" "$(grep -v '^ *$' "$m/log.nopar" | tail -5)"
 fi
 if (cd "$m" && timeout 120 mpirun --allow-run-as-root --oversubscribe -np 2 rust-dem run . --end 0.001 > log.dem 2>&1); then
-    not_ok "mpirun -np 2 rust-dem run is refused" "it ran: $(tail -3 "$m/log.dem")"
-elif grep -q "does not decompose" "$m/log.dem" && grep -q -- "--threads" "$m/log.dem"; then
-    ok "mpirun -np 2 rust-dem run is refused, saying to run one process with --threads"
+    not_ok "mpirun -np 2 rust-dem run of an injection scene is refused" "it ran: $(tail -3 "$m/log.dem")"
+elif grep -q "'injection' in a decomposed DEM-only run is not built yet" "$m/log.dem" && grep -q -- "--threads" "$m/log.dem"; then
+    ok "mpirun -np 2 rust-dem run of an injection scene is refused, saying to run one process with --threads"
 else
-    not_ok "mpirun -np 2 rust-dem run is refused, saying to run one process with --threads" "$(tail -5 "$m/log.dem")"
+    not_ok "mpirun -np 2 rust-dem run of an injection scene is refused, saying to run one process with --threads" "$(tail -5 "$m/log.dem")"
 fi
 [ -z "$(ls -d "$m"/0.* 2>/dev/null)" ] &&
     ok "the refused runs wrote no time folder" ||

@@ -93,6 +93,10 @@ pub struct NeighbourList {
     pub restore_skins: Option<Vec<f64>>,
     /// Number of builds so far.
     pub builds: u64,
+    /// Build in the particles' current order, without the spatial sort (a
+    /// decomposed run sorts its owned particles itself and keeps its
+    /// ghosts behind them, parallel.rs).
+    pub keep_order: bool,
     cells: CellList,
 }
 
@@ -103,6 +107,19 @@ impl NeighbourList {
             return true;
         }
         pos.par_iter().zip(self.x_build.par_iter()).zip(self.skins.par_iter()).with_min_len(4096).any(|((x, x0), &s)| {
+            let half = 0.5 * s;
+            per.separation(x, x0).norm_squared() > half * half
+        })
+    }
+
+    /// True when the list is invalid or one of the first `n` particles
+    /// moved more than half its skin since the build (a decomposed run asks
+    /// for its owned particles; their ghosts elsewhere move with them).
+    pub fn needs_rebuild_first(&self, pos: &[Vec3], per: &Periodicity, n: usize) -> bool {
+        if !self.valid || self.x_build.len() != pos.len() || n > pos.len() {
+            return true;
+        }
+        pos[..n].par_iter().zip(self.x_build[..n].par_iter()).zip(self.skins[..n].par_iter()).with_min_len(4096).any(|((x, x0), &s)| {
             let half = 0.5 * s;
             per.separation(x, x0).norm_squared() > half * half
         })
@@ -202,8 +219,10 @@ impl NeighbourList {
             (Some(x), None) if x.len() == p.len() => (x, vec![skin; p.len()], true),
             _ => (p.pos.clone(), skins.map_or_else(|| vec![skin; p.len()], <[f64]>::to_vec), false),
         };
-        let order = spatial_order(&build_pos, cutoff);
-        p.permute(&order);
+        let order: Vec<u32> = if self.keep_order { (0..p.len() as u32).collect() } else { spatial_order(&build_pos, cutoff) };
+        if !self.keep_order {
+            p.permute(&order);
+        }
         let old = reuse.then(|| OldLists {
             start: std::mem::take(&mut self.start),
             pj: std::mem::take(&mut self.pj),

@@ -114,6 +114,10 @@ pub struct ForceInputs<'a> {
     /// Subtract each particle's own wake `Particles::wake[i].r` from the
     /// fluid velocity it sees (coupling::self_induced).
     pub wake_on: bool,
+    /// Particles `[0, owned)` are counted in the statistics; the rest are
+    /// ghosts of a decomposed run (parallel.rs), whose contacts another rank
+    /// counts. All of them in a serial run.
+    pub owned: usize,
 }
 
 /// Contact statistics of one evaluation.
@@ -215,6 +219,7 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
     let kin = Kinematics { pos, vel, omega, radius, mass };
     let (start, pj) = (&list.start, &list.pj);
     let dt = inp.dt;
+    let (ids, owned) = (&p.id, inp.owned);
     let pair_stats = p
         .force
         .par_chunks_mut(CHUNK)
@@ -260,9 +265,11 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                         damping: cf.damping_rate,
                         disp_j: -dx,
                     };
-                    st.contacts += (overlap > 0.0) as usize;
+                    // A pair with a ghost is counted by the rank of its smaller id.
+                    let counted = i < owned && (j < owned || ids[i] < ids[j]);
+                    st.contacts += (overlap > 0.0 && counted) as usize;
                     st.max_overlap_ratio = st.max_overlap_ratio.max(overlap / ri.min(rj));
-                    st.limited += (fac < 1.0) as usize;
+                    st.limited += (fac < 1.0 && counted) as usize;
                     st.contact_damping = st.contact_damping.max(cf.damping_rate * dt / g.m_eff);
                 }
                 *force = fi;
@@ -336,9 +343,11 @@ fn evaluate_with<const COH: bool, const ROLL: bool>(
                 *disp = x;
                 d += w.damping;
                 *dsum = d;
-                st.contacts += w.contacts;
+                if i < inp.owned {
+                    st.contacts += w.contacts;
+                }
                 st.max_overlap_ratio = st.max_overlap_ratio.max(w.max_overlap_ratio);
-                if fac < 1.0 {
+                if fac < 1.0 && i < inp.owned {
                     st.limited += w.contacts;
                 }
                 st.damping_number = st.damping_number.max(d * dt / mass[i]);

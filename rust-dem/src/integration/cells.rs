@@ -60,7 +60,9 @@ pub struct Removed {
 
 /// Find the particles' cells and remove those that left through an
 /// outflow patch (or, with a warning, through anything else) at `time` [s].
-pub fn locate(p: &mut Particles, list: &mut NeighbourList, geo: &Geometry, time: f64) -> Removed {
+/// Only the first `owned` particles may be removed (the rest are the
+/// ghosts of a decomposed run, which their owners remove).
+pub fn locate(p: &mut Particles, list: &mut NeighbourList, geo: &Geometry, time: f64, owned: usize) -> Removed {
     let exits: Vec<(usize, usize)> = p
         .pos
         .par_iter()
@@ -71,7 +73,8 @@ pub fn locate(p: &mut Particles, list: &mut NeighbourList, geo: &Geometry, time:
                 *c = nc;
                 None
             }
-            Location::Outside { face } => Some((i, face)),
+            Location::Outside { face } if i < owned => Some((i, face)),
+            Location::Outside { .. } => None,
         })
         .collect();
     let mut out = Removed::default();

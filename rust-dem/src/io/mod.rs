@@ -5,4 +5,4 @@
 pub mod cloud;
 pub mod state;
 
-pub use state::{TimeSeries, read_state, write_state, write_vtk};
+pub use state::{Figures, TimeSeries, read_state, write_state, write_vtk};

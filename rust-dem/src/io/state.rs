@@ -45,36 +45,56 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> DemError {
 /// written to a temporary name first, so that a crash while writing never
 /// leaves a half-written state, and a state marks a complete time.
 pub fn write_state(world: &World, dir: &Path) -> Result<()> {
+    // A decomposed DEM (parallel.rs) is gathered on rank 0, which writes the
+    // state a serial run would, without the lists' build positions (a
+    // restart rebuilds them); every rank must call this.
+    let gathered;
+    let (particles, history, list_build, list_skin, stats) = match &world.parallel {
+        Some(par) => {
+            let active = world.contacts.active(&world.particles);
+            let figures = world.figures();
+            let Some((p, h)) = par.gather(&world.particles, &active)? else { return Ok(()) };
+            let mut stats = world.stats.clone();
+            stats.injected = figures.injected;
+            stats.removed = figures.removed;
+            stats.lost = figures.lost;
+            stats.damping_limited = figures.damping_limited;
+            gathered = p;
+            (&gathered, h, Vec::new(), Vec::new(), stats)
+        }
+        None => {
+            let mut history: Vec<(u64, u64, History)> = world.contacts.active(&world.particles).into_iter().map(|(k, v)| (k.0, k.1, v)).collect();
+            history.sort_by_key(|h| (h.0, h.1));
+            // Skins only when one differs from the shared one (older readers
+            // and uniform lists need none).
+            let s = world.contacts.build_skins();
+            let list_skin = if s.iter().all(|&k| k == world.settings.skin) { Vec::new() } else { s.to_vec() };
+            (&world.particles, history, world.contacts.build_positions().to_vec(), list_skin, world.stats.clone())
+        }
+    };
     fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    let mut history: Vec<(u64, u64, History)> = world.contacts.active(&world.particles).into_iter().map(|(k, v)| (k.0, k.1, v)).collect();
-    history.sort_by_key(|h| (h.0, h.1));
     let state = State {
         format: FORMAT.into(),
         time: world.time,
         next_id: world.next_id,
-        particles: world.particles.clone(),
+        particles: particles.clone(),
         history,
-        list_build: world.contacts.build_positions().to_vec(),
-        // Only when a skin differs from the shared one (older readers and
-        // uniform lists need none).
-        list_skin: {
-            let s = world.contacts.build_skins();
-            if s.iter().all(|&k| k == world.settings.skin) { Vec::new() } else { s.to_vec() }
-        },
+        list_build,
+        list_skin,
         injector: world.injector.as_ref().map(|i| i.state.clone()),
-        stats: world.stats.clone(),
+        stats,
         monitor: world.monitor_state,
     };
     // The outputs first and the state last, by a rename: a time with
     // state.json has everything (the solver writes its fields before).
     if world.settings.output.vtk {
-        write_vtk(&world.particles, &dir.join("particles.vtk"))?;
+        write_vtk(particles, &dir.join("particles.vtk"))?;
     }
     if let Some(name) = &world.settings.output.cloud {
         let time_dir = crate::io::cloud::time_dir_of(dir);
-        crate::io::cloud::write_cloud(&world.particles, time_dir, name)?;
+        crate::io::cloud::write_cloud(particles, time_dir, name)?;
         if let Some(d) = &world.decomposition {
-            crate::io::cloud::write_decomposed_clouds(&world.particles, d, time_dir, name)?;
+            crate::io::cloud::write_decomposed_clouds(particles, d, time_dir, name)?;
         }
     }
     let path = dir.join("state.json");
@@ -218,6 +238,34 @@ pub fn write_vtk(p: &Particles, path: &Path) -> Result<()> {
     fs::write(path, s).map_err(|e| io_err(path, e))
 }
 
+/// The figures of one line of the time series ([`World::figures`]: of the
+/// whole scene, also when it is decomposed).
+#[derive(Debug, Clone, Copy)]
+pub struct Figures {
+    /// Time [s].
+    pub time: f64,
+    /// Particles in the scene.
+    pub particles: u64,
+    /// Injected so far.
+    pub injected: u64,
+    /// Removed through outlets so far.
+    pub removed: u64,
+    /// Lost (tunnelled, left through a wall) so far.
+    pub lost: u64,
+    /// Contacts (pairs and walls) at the last evaluation.
+    pub contacts: u64,
+    /// Kinetic energy, translation and rotation [J].
+    pub kinetic_energy: f64,
+    /// Largest overlap / radius of the step.
+    pub max_overlap_ratio: f64,
+    /// Volume balance of the void fraction.
+    pub volume: crate::coupling::VolumeBalance,
+    /// Sub-steps of the step.
+    pub substeps: usize,
+    /// Damping-limited contact-steps so far.
+    pub damping_limited: u64,
+}
+
 /// Appends one line per CFD step to `postProcessing/dem/<start>/dem.dat`.
 pub struct TimeSeries {
     file: fs::File,
@@ -239,25 +287,30 @@ impl TimeSeries {
         Ok(TimeSeries { file })
     }
 
-    /// Append the current figures of `world`.
+    /// Append the current figures of `world` (a serial world; a decomposed
+    /// one: [`World::figures`] on every rank, then [`Self::append_figures`]).
     pub fn append(&mut self, world: &World) -> Result<()> {
-        let s = &world.stats;
+        self.append_figures(&world.figures())
+    }
+
+    /// Append one line of figures.
+    pub fn append_figures(&mut self, f: &Figures) -> Result<()> {
         writeln!(
             self.file,
             "{:.9e}\t{}\t{}\t{}\t{}\t{}\t{:.6e}\t{:.4}\t{:.16e}\t{:.16e}\t{:.16e}\t{}\t{}",
-            world.time,
-            world.particles.len(),
-            s.injected,
-            s.removed,
-            s.lost,
-            s.contacts,
-            world.particles.kinetic_energy(),
-            s.max_overlap_ratio,
-            s.volume.particles,
-            s.volume.field,
-            s.volume.clipped,
-            s.substeps,
-            s.damping_limited
+            f.time,
+            f.particles,
+            f.injected,
+            f.removed,
+            f.lost,
+            f.contacts,
+            f.kinetic_energy,
+            f.max_overlap_ratio,
+            f.volume.particles,
+            f.volume.field,
+            f.volume.clipped,
+            f.substeps,
+            f.damping_limited
         )
         .map_err(|e| DemError::Io(format!("postProcessing/dem: {e}")))
     }
