@@ -124,7 +124,7 @@ fn decomposition_of(case: &Path, ranks: usize) -> Result<[usize; 3]> {
         return Err(DemError::Input(format!("{}: method {method} needs a dictionary 'coeffs' (or '{own}') with n (nx ny nz)", d.place())));
     };
     let n: Vec<usize> = coeffs.value("n")?;
-    if n.len() != 3 || n.iter().any(|&k| k == 0) || n.iter().product::<usize>() != ranks {
+    if n.len() != 3 || n.contains(&0) || n.iter().product::<usize>() != ranks {
         return Err(DemError::Input(format!(
             "{}: n {n:?} must be three positive counts whose product is numberOfSubdomains {ranks}",
             coeffs.place_of("n")

@@ -173,6 +173,9 @@ fn unpack_history(w: &[f64]) -> (ContactKey, History) {
     ((bits(w[0]), bits(w[1])), History { xi: get3(&w[2..]), damping: w[5], sub, lasting: w[11] != 0.0 })
 }
 
+/// The whole scene gathered on rank 0: particles and histories by key.
+pub type Gathered = (Particles, Vec<(u64, u64, History)>);
+
 /// A message that does not parse: a fault of this code, never of the input.
 fn garbled(what: &str, from: usize) -> DemError {
     DemError::State(format!("decomposed DEM: the {what} message from rank {from} is garbled (internal error; please report it)"))
@@ -407,7 +410,7 @@ impl Decomposed {
     /// particles, in id order, and the histories of their contacts, each
     /// from the rank that owns its first partner (`active`: this rank's
     /// histories by key).
-    pub fn gather(&self, p: &Particles, active: &HashMap<ContactKey, History>) -> Result<Option<(Particles, Vec<(u64, u64, History)>)>> {
+    pub fn gather(&self, p: &Particles, active: &HashMap<ContactKey, History>) -> Result<Option<Gathered>> {
         let size = self.comm.size();
         let owned_ids: std::collections::HashSet<u64> = p.id[..self.owned].iter().copied().collect();
         let mut msg = vec![self.owned as f64];
