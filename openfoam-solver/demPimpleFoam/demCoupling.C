@@ -65,6 +65,16 @@ Foam::fileName executableDir()
 //  warnings through Warning, notes through Info.
 void printDemMessage(const int32_t level, const std::string& message)
 {
+    if (Foam::Pstream::parRun() && !Foam::Pstream::master())
+    {
+        // A rank of a decomposed DEM: its warnings (about its particles)
+        // with the rank's prefix; its notes are the master's too
+        if (level == 1)
+        {
+            Foam::Pout<< "rust-dem: warning: " << message.c_str() << Foam::endl;
+        }
+        return;
+    }
     if (level == 1)
     {
         Foam::Warning<< "rust-dem: " << message.c_str() << Foam::endl;
@@ -190,6 +200,7 @@ void Foam::demCoupling::loadLibrary()
     LOAD(world_destroy, rdem_world_destroy);
     LOAD(world_set_mesh, rdem_world_set_mesh);
     LOAD(world_set_decomposition, rdem_world_set_decomposition);
+    LOAD(world_decompose, rdem_world_decompose);
     LOAD(world_needs_curl, rdem_world_needs_curl);
     LOAD(world_set_time, rdem_world_set_time);
     LOAD(world_evolve, rdem_world_evolve);
@@ -279,6 +290,11 @@ void Foam::demCoupling::setUpParallel()
     procCells_.setSize(Pstream::nProcs());
     procCells_[Pstream::myProcNo()] = addressing;
     Pstream::gatherList(procCells_);
+    if (decomposedDem_)
+    {
+        // Every rank's DEM needs the whole map
+        Pstream::scatterList(procCells_);
+    }
 
     if (Pstream::master())
     {
@@ -331,9 +347,17 @@ void Foam::demCoupling::setUpParallel()
                 << exit(FatalError);
         }
         Info<< "DEM: decomposed run on " << Pstream::nProcs()
-            << " processors: the fluid decomposed, the DEM whole on the"
-            << " master (" << globalMesh_->nCells() << " cells)" << endl;
+            << " processors: the fluid decomposed, "
+            << (
+                   decomposedDem_
+                 ? "the DEM decomposed with it (each rank the particles in"
+                   " its cells, on the undecomposed mesh of "
+                 : "the DEM whole on the master (parallelDem master; "
+               )
+            << globalMesh_->nCells() << " cells)" << endl;
+        globalCells_ = globalMesh_->nCells();
     }
+    Pstream::scatter(globalCells_);
 }
 
 
@@ -347,10 +371,15 @@ Foam::Field<Type> Foam::demCoupling::gatherCells(const Field<Type>& local) const
     List<Field<Type>> parts(Pstream::nProcs());
     parts[Pstream::myProcNo()] = local;
     Pstream::gatherList(parts);
-    Field<Type> global;
-    if (Pstream::master())
+    if (decomposedDem_)
     {
-        global.setSize(globalMesh_->nCells());
+        // On every rank: each steps its particles in the whole fluid
+        Pstream::scatterList(parts);
+    }
+    Field<Type> global;
+    if (demHere())
+    {
+        global.setSize(globalCells_);
         forAll(parts, proci)
         {
             const labelList& cells = procCells_[proci];
@@ -419,31 +448,76 @@ void Foam::demCoupling::waitForMaster() const
 
 void Foam::demCoupling::sendMesh()
 {
-    // The DEM's mesh: the case's, undecomposed in a decomposed run
-    const fvMesh& mesh = parallel_ ? globalMesh_() : mesh_;
-    const pointField& pts = mesh.points();
-    const faceList& faces = mesh.faces();
-
-    std::vector<int32_t> offsets(faces.size() + 1, 0);
-    std::vector<int32_t> facePoints;
-    facePoints.reserve(4*faces.size());
-    forAll(faces, facei)
+    // The DEM's mesh: the case's, undecomposed in a decomposed run, read
+    // on the master (the other ranks cannot read the undecomposed case's
+    // system files in serial); a decomposed DEM's other ranks get its
+    // arrays from the master.
+    pointField pts;
+    labelList offsets, facePoints, owner, neighbour, patchStart, patchSize;
+    wordList patchName, patchType;
+    vectorField centres;
+    scalarField volumes;
+    label nInternal = 0;
+    if (!parallel_ || Pstream::master())
     {
-        for (const label pointi : faces[facei])
+        const fvMesh& mesh = parallel_ ? globalMesh_() : mesh_;
+        pts = mesh.points();
+        const faceList& faces = mesh.faces();
+        offsets.setSize(faces.size() + 1, 0);
+        label n = 0;
+        forAll(faces, facei)
         {
-            facePoints.push_back(pointi);
+            n += faces[facei].size();
         }
-        offsets[facei + 1] = facePoints.size();
+        facePoints.setSize(n);
+        n = 0;
+        forAll(faces, facei)
+        {
+            for (const label pointi : faces[facei])
+            {
+                facePoints[n++] = pointi;
+            }
+            offsets[facei + 1] = n;
+        }
+        owner = mesh.faceOwner();
+        neighbour = mesh.faceNeighbour();
+        nInternal = mesh.nInternalFaces();
+        const polyBoundaryMesh& bm = mesh.boundaryMesh();
+        patchName = bm.names();
+        patchType = bm.types();
+        patchStart.setSize(bm.size());
+        patchSize.setSize(bm.size());
+        forAll(bm, patchi)
+        {
+            patchStart[patchi] = bm[patchi].start();
+            patchSize[patchi] = bm[patchi].size();
+        }
+        centres = mesh.C().primitiveField();
+        volumes = mesh.V().field();
+    }
+    if (decomposedDem_)
+    {
+        Pstream::scatter(pts);
+        Pstream::scatter(offsets);
+        Pstream::scatter(facePoints);
+        Pstream::scatter(owner);
+        Pstream::scatter(neighbour);
+        Pstream::scatter(nInternal);
+        Pstream::scatter(patchName);
+        Pstream::scatter(patchType);
+        Pstream::scatter(patchStart);
+        Pstream::scatter(patchSize);
+        Pstream::scatter(centres);
+        Pstream::scatter(volumes);
     }
 
-    const polyBoundaryMesh& bm = mesh.boundaryMesh();
-    std::vector<RdemPatch> patches(bm.size());
-    forAll(bm, patchi)
+    std::vector<RdemPatch> patches(patchName.size());
+    forAll(patchName, patchi)
     {
-        patches[patchi].name = bm[patchi].name().c_str();
-        patches[patchi].patch_type = bm[patchi].type().c_str();
-        patches[patchi].start = bm[patchi].start();
-        patches[patchi].size = bm[patchi].size();
+        patches[patchi].name = patchName[patchi].c_str();
+        patches[patchi].patch_type = patchType[patchi].c_str();
+        patches[patchi].start = patchStart[patchi];
+        patches[patchi].size = patchSize[patchi];
     }
 
     static_assert(sizeof(label) == sizeof(int32_t), "32-bit labels");
@@ -451,15 +525,15 @@ void Foam::demCoupling::sendMesh()
     RdemMesh m;
     m.points = reinterpret_cast<const double*>(pts.cdata());
     m.n_points = pts.size();
-    m.face_offsets = offsets.data();
-    m.face_points = facePoints.data();
-    m.n_faces = faces.size();
-    m.owner = mesh.faceOwner().cdata();
-    m.neighbour = mesh.faceNeighbour().cdata();
-    m.n_internal_faces = mesh.nInternalFaces();
-    m.cell_centres = reinterpret_cast<const double*>(mesh.C().primitiveField().cdata());
-    m.cell_volumes = mesh.V().field().cdata();
-    m.n_cells = mesh.nCells();
+    m.face_offsets = offsets.cdata();
+    m.face_points = facePoints.cdata();
+    m.n_faces = offsets.size() - 1;
+    m.owner = owner.cdata();
+    m.neighbour = neighbour.cdata();
+    m.n_internal_faces = nInternal;
+    m.cell_centres = reinterpret_cast<const double*>(centres.cdata());
+    m.cell_volumes = volumes.cdata();
+    m.n_cells = centres.size();
 
     check
     (
@@ -496,6 +570,29 @@ void Foam::demCoupling::fetchExchangeInto
             reinterpret_cast<double*>(fExplicitField.primitiveFieldRef().data());
         ex.n_cells = mesh_.nCells();
         check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+    }
+    else if (decomposedDem_)
+    {
+        // Every rank's DEM holds the fields summed over the ranks, in the
+        // global cell order: each takes its cells
+        const label n = globalCells_;
+        scalarField alphaG(n), KslG(n);
+        vectorField UsG(n), fExplicitG(n);
+        {
+            fpeGuard guard;
+            RdemExchange ex;
+            ex.voidfraction = alphaG.data();
+            ex.ksl = KslG.data();
+            ex.us = reinterpret_cast<double*>(UsG.data());
+            ex.f_explicit = reinterpret_cast<double*>(fExplicitG.data());
+            ex.n_cells = n;
+            check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+        }
+        const labelList& mine = procCells_[Pstream::myProcNo()];
+        alphaDem = scalarField(alphaG, mine);
+        KslField.primitiveFieldRef() = scalarField(KslG, mine);
+        UsField.primitiveFieldRef() = vectorField(UsG, mine);
+        fExplicitField.primitiveFieldRef() = vectorField(fExplicitG, mine);
     }
     else
     {
@@ -779,8 +876,24 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
     asyncSeconds_(0),
     waitTime_(0),
     parallel_(Pstream::parRun()),
+    decomposedDem_(false),
+    globalCells_(0),
     needsCurl_(false)
 {
+    if (parallel_)
+    {
+        const word where =
+            couplingDict_.getOrDefault<word>("parallelDem", "decomposed");
+        if (where != "decomposed" && where != "master")
+        {
+            FatalIOErrorInFunction(couplingDict_)
+                << "parallelDem '" << where << "': allowed values are"
+                << " decomposed (the DEM decomposed with the mesh, the"
+                << " default) and master (the DEM whole on the master)" << nl
+                << exit(FatalIOError);
+        }
+        decomposedDem_ = (where == "decomposed");
+    }
     // mpirun -np N without -parallel starts N serial runs of the same case,
     // which would write the same files at once
     if (!parallel_)
@@ -897,6 +1010,24 @@ Foam::demCoupling::demCoupling(const fvMesh& mesh)
     {
         sendMesh();
         needsCurl_ = lib_.world_needs_curl(world_) != 0;
+    }
+    if (decomposedDem_)
+    {
+        // Each rank owns the particles in its cells
+        const label n = globalCells_;
+        std::vector<int32_t> proc(n, -1);
+        forAll(procCells_, proci)
+        {
+            for (const label celli : procCells_[proci])
+            {
+                proc[celli] = proci;
+            }
+        }
+        check
+        (
+            lib_.world_decompose(world_, Pstream::nProcs(), proc.data(), n),
+            "rdem_world_decompose"
+        );
     }
     if (parallel_ && Pstream::master())
     {

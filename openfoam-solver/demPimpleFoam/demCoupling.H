@@ -70,6 +70,7 @@ class demCoupling
             decltype(&rdem_world_destroy) world_destroy = nullptr;
             decltype(&rdem_world_set_mesh) world_set_mesh = nullptr;
             decltype(&rdem_world_set_decomposition) world_set_decomposition = nullptr;
+            decltype(&rdem_world_decompose) world_decompose = nullptr;
             decltype(&rdem_world_needs_curl) world_needs_curl = nullptr;
             decltype(&rdem_world_set_time) world_set_time = nullptr;
             decltype(&rdem_world_evolve) world_evolve = nullptr;
@@ -156,17 +157,26 @@ class demCoupling
         //- With concurrentDem: wall time the fluid waited for the DEM [s]
         scalar waitTime_;
 
-        //- A decomposed run (mpirun ... -parallel): the fluid is decomposed,
-        //  the DEM runs whole on the master, on the undecomposed mesh, in
-        //  the fluid fields gathered there; its fields are scattered back
+        //- A decomposed run (mpirun ... -parallel): the fluid is decomposed;
+        //  the DEM works on the undecomposed mesh, in the fluid fields
+        //  gathered in its cell order
         bool parallel_;
+
+        //- Parallel, coupling/parallelDem decomposed (the default): the DEM
+        //  decomposed with the mesh, each rank stepping the particles in its
+        //  cells (rust-dem/src/parallel); master: the DEM whole on the
+        //  master, its fields scattered back
+        bool decomposedDem_;
 
         //- Parallel, master: the undecomposed case's time and mesh
         autoPtr<Time> globalTime_;
         autoPtr<fvMesh> globalMesh_;
 
-        //- Parallel, master: for each processor, the global cell of each
-        //  of its cells (its cellProcAddressing)
+        //- Parallel: the number of cells of the undecomposed mesh
+        label globalCells_;
+
+        //- Parallel, where the DEM lives: for each processor, the global
+        //  cell of each of its cells (its cellProcAddressing)
         List<labelList> procCells_;
 
         //- Whether the DEM needs curl(U) (lift on), known on every rank
@@ -210,10 +220,11 @@ class demCoupling
             const vectorField& fExplicitRead
         );
 
-        //- Whether the DEM lives on this rank (serial, or the master)
+        //- Whether the DEM lives on this rank (serial, the master, or
+        //  every rank of a decomposed DEM)
         bool demHere() const
         {
-            return !parallel_ || Pstream::master();
+            return !parallel_ || decomposedDem_ || Pstream::master();
         }
 
         //- Parallel: read every processor's cellProcAddressing and the

@@ -236,7 +236,11 @@ bool Foam::plugMonitor::update
             std::chrono::steady_clock::now() - wallStart_
         ).count();
     const bool last = r.stop || runTime.value() >= runTime.endTime().value() - 0.5*runTime.deltaTValue();
-    if (wall - lastProgress_ >= r.progress_interval || last)
+    // The master's clock decides for every rank (the figures of a
+    // decomposed DEM are summed over the ranks, which must all ask)
+    bool report = (wall - lastProgress_ >= r.progress_interval || last);
+    Pstream::scatter(report);
+    if (report)
     {
         // The pace of the last interval: particles make the injection
         // phase far slower than the fluid-only start-up.

@@ -16,7 +16,7 @@
 #include <stdint.h>
 
 // Version of this ABI; a caller built against another header refuses to run.
-#define RDEM_ABI_VERSION 5
+#define RDEM_ABI_VERSION 6
 
 // Status of a call.
 typedef enum RdemStatus {
@@ -316,7 +316,23 @@ enum RdemStatus rdem_world_set_decomposition(struct RdemWorld *world,
 // `dir` must be a NUL-terminated string.
 enum RdemStatus rdem_world_read(struct RdemWorld *world, const char *dir);
 
-// Figures of the last step.
+// Decompose the DEM with the mesh over the ranks of the host's MPI
+// (MPI_COMM_WORLD, which OpenFOAM's Pstream uses): `processor[c]` is the
+// processor of cell c of the world's (undecomposed) mesh, `n_procs` the
+// number of ranks. Each rank then owns the particles in its cells and
+// every call that steps, counts, reads or writes the scene must be made on
+// every rank (docs/parallel.md). Call after [`rdem_world_set_mesh`] and
+// before [`rdem_world_read`].
+//
+// # Safety
+// `processor` must point to `n_cells` values.
+enum RdemStatus rdem_world_decompose(struct RdemWorld *world,
+                                     size_t n_procs,
+                                     const int32_t *processor,
+                                     size_t n_cells);
+
+// Figures of the last step (of the whole scene in a decomposed DEM, on
+// every rank, which must all call it).
 //
 // # Safety
 // `out` must be a valid pointer.

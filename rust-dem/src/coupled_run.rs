@@ -73,11 +73,16 @@ impl CoupledRun {
     pub fn step(&mut self, u: &[f64], grad_p: &[f64], curl_u: Option<&[f64]>, rho: f64, nu: f64, dt: f64) -> Result<()> {
         self.world.set_fluid(u, grad_p, curl_u, rho, nu)?;
         self.world.evolve(dt)?;
+        // A decomposed DEM's figures are summed over its ranks; rank 0 writes.
+        let figures = self.world.figures();
+        if !self.is_master() {
+            return Ok(());
+        }
         if self.series.is_none() {
             self.series = Some(TimeSeries::open(&self.world.case_dir, &self.start_name())?);
         }
         if let Some(s) = self.series.as_mut() {
-            s.append(&self.world)?;
+            s.append_figures(&figures)?;
         }
         Ok(())
     }
@@ -92,6 +97,23 @@ impl CoupledRun {
                 return Err(DemError::Input(format!("monitor sample: {name} {v} is not finite at t = {} s", s.time)));
             }
         }
+        if s.time - self.deposit_time >= DEPOSIT_INTERVAL {
+            self.deposited = self.world.deposited(props.deposit_speed);
+            self.deposit_time = s.time;
+        }
+        let n = match self.world.parallel.as_ref() {
+            Some(par) => {
+                // The scene's count; the monitor itself is rank 0's, whose
+                // decisions the solver sends to every rank.
+                let mut v = [par.owned as f64];
+                par.comm.sum(&mut v);
+                if !par.comm.is_master() {
+                    return Ok(None);
+                }
+                v[0] as usize
+            }
+            None => self.world.particles.len(),
+        };
         if self.monitor.is_none() {
             let t_inj = self.world.settings.injection.as_ref().map_or(f64::INFINITY, |i| i.start_time);
             let mut m = PlugMonitor::open(props.clone(), t_inj, &self.world.case_dir, &self.start_name())?;
@@ -100,11 +122,6 @@ impl CoupledRun {
             }
             self.monitor = Some(m);
         }
-        if s.time - self.deposit_time >= DEPOSIT_INTERVAL {
-            self.deposited = self.world.deposited(props.deposit_speed);
-            self.deposit_time = s.time;
-        }
-        let n = self.world.particles.len();
         let m = self.monitor.as_mut().expect("opened above");
         let newly = m.sample(s, n, self.deposited)?;
         let state = m.state();
@@ -121,6 +138,11 @@ impl CoupledRun {
 
     /// Write the restart state and the particles into `dir`, and the
     /// monitor's summary.
+    /// True unless this is a rank other than 0 of a decomposed DEM.
+    fn is_master(&self) -> bool {
+        self.world.parallel.as_ref().is_none_or(|p| p.comm.is_master())
+    }
+
     pub fn write(&self, dir: &Path) -> Result<()> {
         io::write_state(&self.world, dir)?;
         self.write_summary()
@@ -128,6 +150,9 @@ impl CoupledRun {
 
     /// The summary of the plug monitor, if it is open (also as the run ends).
     pub fn write_summary(&self) -> Result<()> {
+        if !self.is_master() {
+            return Ok(());
+        }
         match &self.monitor {
             Some(m) => m.write_summary(self.world.time),
             None => Ok(()),

@@ -21,7 +21,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
 /// Version of this ABI; a caller built against another header refuses to run.
-pub const RDEM_ABI_VERSION: u32 = 5;
+pub const RDEM_ABI_VERSION: u32 = 6;
 
 /// Status of a call.
 #[repr(C)]
@@ -681,7 +681,36 @@ pub unsafe extern "C" fn rdem_world_read(world: *mut RdemWorld, dir: *const c_ch
     })
 }
 
-/// Figures of the last step.
+/// Decompose the DEM with the mesh over the ranks of the host's MPI
+/// (MPI_COMM_WORLD, which OpenFOAM's Pstream uses): `processor[c]` is the
+/// processor of cell c of the world's (undecomposed) mesh, `n_procs` the
+/// number of ranks. Each rank then owns the particles in its cells and
+/// every call that steps, counts, reads or writes the scene must be made on
+/// every rank (docs/parallel.md). Call after [`rdem_world_set_mesh`] and
+/// before [`rdem_world_read`].
+///
+/// # Safety
+/// `processor` must point to `n_cells` values.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rdem_world_decompose(world: *mut RdemWorld, n_procs: usize, processor: *const i32, n_cells: usize) -> RdemStatus {
+    guard(|| {
+        // SAFETY: contract of this function.
+        let w = unsafe { world_mut(world) }?;
+        // SAFETY: count from the caller, as documented.
+        let proc = unsafe { slice_arg(processor, n_cells, "processor") }?;
+        if let Some(c) = proc.iter().position(|&p| p < 0 || p as usize >= n_procs) {
+            return Err(DemError::Input(format!("cell {c}: processor {} is not in [0, {n_procs})", proc[c])));
+        }
+        let comm = crate::parallel::Comm::host_world()?;
+        if comm.size() != n_procs {
+            return Err(DemError::Input(format!("the decomposition has {n_procs} processors, the MPI run {} ranks", comm.size())));
+        }
+        w.run.world.decompose_cells(comm, proc.iter().map(|&p| p as u32).collect())
+    })
+}
+
+/// Figures of the last step (of the whole scene in a decomposed DEM, on
+/// every rank, which must all call it).
 ///
 /// # Safety
 /// `out` must be a valid pointer.
@@ -692,17 +721,18 @@ pub unsafe extern "C" fn rdem_world_stats(world: *const RdemWorld, out: *mut Rde
         let w = unsafe { world.as_ref() }.ok_or_else(|| null("world"))?;
         // SAFETY: as above.
         let o = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
-        let (wd, s) = (&w.run.world, &w.run.world.stats);
+        let wd = &w.run.world;
+        let s = wd.figures();
         *o = RdemStats {
             time: wd.time,
-            n_particles: wd.particles.len() as u64,
+            n_particles: s.particles,
             n_injected: s.injected,
             n_removed: s.removed,
             n_lost: s.lost,
-            n_contacts: s.contacts as u64,
+            n_contacts: s.contacts,
             n_substeps: s.substeps as u64,
             dem_dt: wd.dem_dt,
-            kinetic_energy: wd.particles.kinetic_energy(),
+            kinetic_energy: s.kinetic_energy,
             max_overlap_ratio: s.max_overlap_ratio,
             particle_volume: s.volume.particles,
             field_volume: s.volume.field,

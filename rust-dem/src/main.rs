@@ -213,7 +213,10 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
     let mut series = if master { Some(TimeSeries::open(case, &start_name)?) } else { None };
     let total = world.figures().particles;
     if let Some((_, size)) = decomposed {
-        let n = world.parallel.as_ref().map_or([1; 3], |p| p.domain.n);
+        let n = match world.parallel.as_ref().map(|p| &p.split) {
+            Some(rust_dem::parallel::Split::Boxes(d)) => d.n,
+            _ => [1; 3],
+        };
         if master {
             eprintln!("rust-dem run: the DEM decomposed over {size} processes, {n:?} equal boxes of the mesh's bounding box (system/decomposeParDict)");
         }

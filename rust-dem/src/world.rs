@@ -149,6 +149,22 @@ fn wake_refresh(p: &mut Particles, geo: &Geometry, k: &self_induced::Kernel, flu
     });
 }
 
+/// Sum the exchange sums of a decomposed DEM over its ranks.
+fn reduce_sums(sums: &mut coupling::ExchangeSums, comm: &crate::parallel::Comm) {
+    let n = sums.beta.len();
+    let mut flat = Vec::with_capacity(7 * n);
+    flat.extend_from_slice(&sums.beta);
+    for v in sums.beta_v.iter().chain(&sums.explicit) {
+        flat.extend_from_slice(v.as_slice());
+    }
+    comm.sum(&mut flat);
+    sums.beta.copy_from_slice(&flat[..n]);
+    for (k, v) in sums.beta_v.iter_mut().chain(sums.explicit.iter_mut()).enumerate() {
+        let at = n + 3 * k;
+        *v = Vec3::new(flat[at], flat[at + 1], flat[at + 2]);
+    }
+}
+
 /// Add what each particle gave the fluid at the last force evaluation
 /// (`exchange`, see forces::PairScratch) to its wake, over rho.
 fn wake_record(p: &mut Particles, exchange: &[(f64, Vec3)], fluid: &FluidSample) {
@@ -488,7 +504,7 @@ impl World {
         if let Some(tp) = &self.settings.contact.temperature {
             self.laws.apply_temperature(tp, self.time, self.settings.contact.wall_ratio);
         }
-        self.insert(geo, dt);
+        self.insert(geo, dt)?;
         if let Some(k) = self.wake_kernel.clone() {
             if !self.warnings.wake_step && (k.dt - dt).abs() > 1e-6 * dt {
                 self.warnings.wake_step = true;
@@ -527,7 +543,8 @@ impl World {
             if exchange {
                 // The velocities the drag of this sub-step was computed with.
                 let t0 = std::time::Instant::now();
-                coupling::exchange::accumulate(&mut self.coupling.sums, &self.particles, &self.scratch.exchange, self.wake_kernel.is_some());
+                let owned = self.owned();
+                coupling::exchange::accumulate(&mut self.coupling.sums, &self.particles, &self.scratch.exchange, self.wake_kernel.is_some(), owned);
                 if self.wake_kernel.is_some() {
                     wake_record(&mut self.particles, &self.scratch.exchange, &self.fluid);
                 }
@@ -551,9 +568,18 @@ impl World {
         self.stats.lost += removed.lost;
         let t0 = lap(&mut self.timers.locate, t0);
 
+        if let Some(par) = self.parallel.as_ref() {
+            if exchange {
+                // Each rank summed what its own particles gave: the fluid
+                // gets the sum over the ranks.
+                reduce_sums(&mut self.coupling.sums, &par.comm);
+            }
+        }
         // Void fraction from the end-of-step positions.
         if self.void_fraction_on {
-            self.stats.volume = self.coupling.map_volume(geo, &self.particles, &self.settings.coupling);
+            let owned = self.owned();
+            let comm = self.parallel.as_ref().map(|p| &p.comm);
+            self.stats.volume = self.coupling.map_volume(geo, &self.particles, owned, &self.settings.coupling, comm);
             lap(&mut self.timers.coupling, t0);
         }
         self.warnings.overlap(self.stats.max_overlap_ratio, self.settings.contact.overlap_warning, self.time);
@@ -579,8 +605,8 @@ impl World {
 
     /// Insertion stage: the particles due in a CFD step of `dt` [s], with
     /// their forces before the first half kick.
-    fn insert(&mut self, geo: &Geometry, dt: f64) {
-        let Some(inj) = self.injector.as_mut() else { return };
+    fn insert(&mut self, geo: &Geometry, dt: f64) -> Result<()> {
+        let Some(inj) = self.injector.as_mut() else { return Ok(()) };
         let r = self.settings.particles.radius();
         let m = self.settings.particles.mass();
         let fluid = &self.fluid.cells;
@@ -592,14 +618,51 @@ impl World {
             self.contacts.invalidate(&self.particles);
         }
         let t0 = std::time::Instant::now();
-        let placed = inj.inject(self.time, dt, &mut self.particles, &geo.mesh, &geo.walls, &geo.per, (r, m), &u, rate, &mut self.next_id);
+        let placed = match self.parallel.as_mut() {
+            None => inj.inject(self.time, dt, &mut self.particles, &geo.mesh, &geo.walls, &geo.per, (r, m), &u, rate, &mut self.next_id),
+            Some(par) => {
+                // Decomposed: every rank runs the same injector on the same
+                // particles (those of all ranks that can stand in the way),
+                // so all place the same particles with the same ids; each
+                // keeps those in its cells.
+                let mut view = if inj.due(self.time, dt, rate) {
+                    let reach = inj.reach(r);
+                    let p = &self.particles;
+                    par.gather_where(p, |i| crate::parallel::box_dist2(&p.pos[i], &reach, &geo.per).sqrt() < r + p.radius[i])?
+                } else {
+                    Particles::default()
+                };
+                let n0 = view.len();
+                let placed = inj.inject(self.time, dt, &mut view, &geo.mesh, &geo.walls, &geo.per, (r, m), &u, rate, &mut self.next_id);
+                if placed > 0 {
+                    self.contacts.invalidate(&self.particles);
+                    self.particles.truncate(par.owned);
+                    let me = par.comm.rank();
+                    for k in n0..view.len() {
+                        if par.split.owner(&view.pos[k], view.cell[k]) == me {
+                            self.particles.push(view.id[k], view.pos[k], view.vel[k], view.radius[k], view.mass[k], view.cell[k]);
+                            par.owned += 1;
+                        }
+                    }
+                }
+                // The scene's count is the sum over the ranks: rank 0's.
+                if par.comm.is_master() { placed } else { 0 }
+            }
+        };
         lap(&mut self.timers.insertion, t0);
         self.stats.injected += placed as u64;
-        if placed > 0 {
-            // New particles get their forces before the first half kick.
-            // (Injection is refused in a decomposed run: this is serial.)
-            let _ = self.compute_forces(geo, 0.0);
+        if self.parallel.is_some() || placed > 0 {
+            // New particles get their forces before the first half kick (in
+            // a decomposed run, on every rank when one placed any).
+            let any = match self.parallel.as_ref() {
+                Some(par) => par.comm.any(placed > 0),
+                None => true,
+            };
+            if any {
+                self.compute_forces(geo, 0.0)?;
+            }
         }
+        Ok(())
     }
 
     /// The speed above which a particle's contacts would be resolved by too
@@ -662,6 +725,11 @@ impl World {
             // the migration and the new ghosts), else the ghosts' update.
             let local = par.needs_rebuild(&self.contacts, &self.particles, &geo.per);
             if par.comm.any(local) {
+                if matches!(par.split, crate::parallel::Split::Cells { .. }) {
+                    // Ownership goes by cell: the cells of now (without
+                    // fluid forces they are found only at the end of a step).
+                    cells::update(&mut self.particles, geo, &mut self.cell_margins);
+                }
                 let adaptive = self.settings.adaptive_skin.then_some(self.dem_dt);
                 let skins = par.redistribute(&mut self.particles, &mut self.contacts, &geo.per, skin, adaptive)?;
                 self.contacts.rebuild(&mut self.particles, &geo.walls, skin, skins.as_deref(), &geo.per);
@@ -715,19 +783,47 @@ impl World {
         let Some(geo) = self.geometry.as_ref() else {
             return Err(DemError::State("decompose called before the mesh was set".into()));
         };
-        let src = self.settings.source.display().to_string();
-        if self.injector.is_some() {
-            return Err(DemError::Input(format!(
-                "{src}: 'injection' in a decomposed DEM-only run is not built yet (docs/parallel.md):                  give the particles with initialParticles, or run it as one process (with --threads N)"
-            )));
+        let split = crate::parallel::Split::Boxes(crate::parallel::Domain::new(n, geo.per.lo, geo.per.len));
+        self.decompose_with(comm, split)
+    }
+
+    /// Decompose the DEM by the cells of a decomposed mesh: `processor[c]`
+    /// is the rank of cell c of this world's (undecomposed) mesh, among the
+    /// ranks of the MPI run the host started (the solver's).
+    pub fn decompose_cells(&mut self, comm: crate::parallel::Comm, processor: Vec<u32>) -> Result<()> {
+        let Some(geo) = self.geometry.as_ref() else {
+            return Err(DemError::State("decompose called before the mesh was set".into()));
+        };
+        let mesh = &geo.mesh;
+        if processor.len() != mesh.n_cells() {
+            return Err(DemError::Input(format!("the decomposition has {} cells, the mesh {}", processor.len(), mesh.n_cells())));
         }
+        let n = comm.size();
+        if let Some(c) = processor.iter().position(|&p| p as usize >= n) {
+            return Err(DemError::Input(format!("cell {c}: processor {} is not in [0, {n})", processor[c])));
+        }
+        // Each processor's bounding box, from the points of its cells' faces.
+        let mut bounds = vec![(Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)); n];
+        for f in 0..mesh.owner.len() {
+            for c in [Some(mesh.owner[f]), mesh.neighbour.get(f).copied()].into_iter().flatten() {
+                let b = &mut bounds[processor[c] as usize];
+                for x in mesh.face(f) {
+                    b.0 = b.0.inf(&x);
+                    b.1 = b.1.sup(&x);
+                }
+            }
+        }
+        self.decompose_with(comm, crate::parallel::Split::Cells { processor, bounds })
+    }
+
+    fn decompose_with(&mut self, comm: crate::parallel::Comm, split: crate::parallel::Split) -> Result<()> {
+        let src = self.settings.source.display().to_string();
         if self.wake_kernel.is_some() {
             return Err(DemError::Input(format!(
-                "{src}: coupling.selfInducedKernel is not built for a decomposed DEM (docs/parallel.md): remove it, or run as one process"
+                "{src}: coupling.selfInducedKernel is not built for a decomposed DEM yet (docs/parallel.md): remove it, or run as one process"
             )));
         }
-        let domain = crate::parallel::Domain::new(n, geo.per.lo, geo.per.len);
-        let mut par = crate::parallel::Decomposed::new(comm, domain)?;
+        let mut par = crate::parallel::Decomposed::new(comm, split)?;
         par.keep_owned(&mut self.particles, &mut self.contacts);
         self.contacts.keep_order = true;
         if !par.comm.is_master() {
@@ -791,7 +887,9 @@ impl World {
     /// restart, so that an exchange before the next step is already right).
     pub fn refresh_void_fraction(&mut self) {
         if let Some(geo) = self.geometry.as_ref() {
-            self.stats.volume = self.coupling.map_volume(geo, &self.particles, &self.settings.coupling);
+            let owned = self.owned();
+            let comm = self.parallel.as_ref().map(|p| &p.comm);
+            self.stats.volume = self.coupling.map_volume(geo, &self.particles, owned, &self.settings.coupling, comm);
         }
     }
 
@@ -834,10 +932,20 @@ impl World {
     /// Particles deposited: slower than `speed` [m/s] and touching a wall or
     /// another particle (at rest on a wall or held in a cluster). Costs a
     /// cell-list pass over all particles: call it once per CFD step at most.
+    /// In a decomposed run, the scene's count, on every rank (which must all
+    /// call it).
     pub fn deposited(&self, speed: f64) -> usize {
-        match self.geometry.as_ref() {
-            Some(geo) => crate::diagnostics::deposits::count(&self.particles, geo, speed),
+        let n = match self.geometry.as_ref() {
+            Some(geo) => crate::diagnostics::deposits::count(&self.particles, geo, speed, self.owned()),
             None => 0,
+        };
+        match self.parallel.as_ref() {
+            Some(par) => {
+                let mut v = [n as f64];
+                par.comm.sum(&mut v);
+                v[0] as usize
+            }
+            None => n,
         }
     }
 }

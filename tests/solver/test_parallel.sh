@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Decomposed runs: decomposePar, then mpirun -np N demPimpleFoam -parallel.
-# The fluid is decomposed; the DEM runs whole on the master, on the case's
-# undecomposed mesh, in the fluid gathered there (docs/parallel.md). Checked
-# on 2 and 4 ranks (4 oversubscribed on this 2-core machine) against the
-# serial run: the same particles at nearly the same places, the particle
-# volume in the reconstructed void fraction, an exact restart, and the short
-# ErgunBed against Ergun's law with its own check.
+# The fluid is decomposed, and the DEM with it: each rank steps the particles
+# in its cells, on the case's undecomposed mesh, in the fluid gathered in its
+# cell order (docs/parallel.md); with coupling/parallelDem master the DEM runs
+# whole on the master instead. Checked on 2 and 4 ranks (4 oversubscribed on
+# this 2-core machine) against the serial run: the same particles at nearly
+# the same places, both ranks' clouds, the particle volume in the
+# reconstructed void fraction, an exact restart, the master DEM too, and the
+# short ErgunBed against Ergun's law with its own check.
 . "$(dirname "$0")/../lib.sh"
 scratch
 command -v mpirun >/dev/null || { not_ok "mpirun is installed (Debian's openmpi-bin)"; finish; }
@@ -16,7 +18,9 @@ par_run() {   # par_run CASE N: mpirun -np N demPimpleFoam -parallel in CASE, lo
 }
 par() {   # par CASE N: decompose into N (simple), run, log.demPimpleFoam
     local case=$1 n=$2 split
-    case $n in 2) split="(2 1 1)" ;; 4) split="(2 2 1)" ;; esac
+    # Split across the inlet, so that the injected particles start on
+    # every rank (and cross between them).
+    case $n in 2) split="(1 2 1)" ;; 4) split="(2 2 1)" ;; esac
     cat > "$case/system/decomposeParDict" <<EOF
 FoamFile { version 2.0; format ascii; class dictionary; object decomposeParDict; }
 numberOfSubdomains $n;
@@ -54,6 +58,24 @@ run_in "$ser" demPimpleFoam ||
 # particles moved in it inherit the difference; measured on 2 ranks: median
 # 2e-10 m, largest 3e-8 m after 8 ms of injection. Bounds: median below
 # 1e-8 m and largest below 1e-6 m (5e-3 of the radius), the same particle ids.
+vs_serial() {   # vs_serial CASE LABEL: the particles at t = 0.01 against the serial run's
+    python3 - "$ser/0.01/dem/state.json" "$1/0.01/dem/state.json" "$2" <<'PY'
+import json, math, sys
+s, c = (json.load(open(f))["particles"] for f in sys.argv[1:3])
+S, C = dict(zip(s["id"], s["pos"])), dict(zip(c["id"], c["pos"]))
+if set(S) != set(C) or not S:
+    print(f"not ok - {sys.argv[3]}: the serial run's particles\n    {len(S)} against {len(C)}, "
+          f"{len(set(S) ^ set(C))} ids differ")
+    sys.exit(1)
+d = sorted(math.dist(S[i], C[i]) for i in S)
+med, big = d[len(d) // 2], d[-1]
+ok = med < 1e-8 and big < 1e-6
+print(f"{'ok' if ok else 'not ok'} - {sys.argv[3]}: the serial run's {len(S)} particles, "
+      f"median {med:.1e} m and largest {big:.1e} m from their serial positions")
+sys.exit(0 if ok else 1)
+PY
+    [ $? -eq 0 ] || FAILED=1
+}
 for n in 2 4; do
     c=$SCRATCH/ranks$n
     if par "$c" "$n"; then
@@ -65,23 +87,32 @@ for n in 2 4; do
     grep -q "decomposed run on $n processors" "$c/log.demPimpleFoam" &&
         ok "the log says the run is decomposed on $n processors" ||
         not_ok "the log says the run is decomposed on $n processors"
-    python3 - "$ser/0.01/dem/state.json" "$c/0.01/dem/state.json" "$n" <<'PY'
+    vs_serial "$c" "$n ranks"
+done
+
+# The DEM whole on the master (coupling/parallelDem master), on 2 ranks.
+cm=$SCRATCH/master2
+cp -r "$ser" "$cm"
+rm -rf "$cm"/0.* "$cm"/postProcessing "$cm"/log.*
+foamDictionary -entry coupling.parallelDem -add master "$cm/constant/demProperties" >/dev/null
+if par "$cm" 2 && grep -q "the DEM whole on the master (parallelDem master" "$cm/log.demPimpleFoam"; then
+    ok "orificePlug2D on 2 ranks with parallelDem master: the DEM whole on the master, to t = 0.01 s"
+    vs_serial "$cm" "2 ranks, DEM on the master"
+    # The same fluid decomposition: the decomposed DEM differs from the
+    # master's by the round-off of its sums only.
+    python3 - "$cm/0.01/dem/state.json" "$SCRATCH/ranks2/0.01/dem/state.json" <<'PY'
 import json, math, sys
-s, c = (json.load(open(f))["particles"] for f in sys.argv[1:3])
-S, C = dict(zip(s["id"], s["pos"])), dict(zip(c["id"], c["pos"]))
-if set(S) != set(C) or not S:
-    print(f"not ok - {sys.argv[3]} ranks: the serial run's particles\n    {len(S)} against {len(C)}, "
-          f"{len(set(S) ^ set(C))} ids differ")
-    sys.exit(1)
-d = sorted(math.dist(S[i], C[i]) for i in S)
-med, big = d[len(d) // 2], d[-1]
-ok = med < 1e-8 and big < 1e-6
-print(f"{'ok' if ok else 'not ok'} - {sys.argv[3]} ranks: the serial run's {len(S)} particles, "
-      f"median {med:.1e} m and largest {big:.1e} m from their serial positions")
+a, b = (json.load(open(f))["particles"] for f in sys.argv[1:3])
+A, B = dict(zip(a["id"], a["pos"])), dict(zip(b["id"], b["pos"]))
+big = max(math.dist(A[i], B[i]) for i in A) if set(A) == set(B) and A else float("inf")
+ok = big < 1e-12
+print(f"{'ok' if ok else 'not ok'} - 2 ranks: the decomposed DEM's {len(B)} particles within {big:.1e} m of the master DEM's (bound 1e-12 m)")
 sys.exit(0 if ok else 1)
 PY
     [ $? -eq 0 ] || FAILED=1
-done
+else
+    not_ok "orificePlug2D on 2 ranks with parallelDem master" "$(grep -v '^ *$' "$cm/log.demPimpleFoam" | tail -8)"
+fi
 
 # The cloud of a decomposed run, as reconstructPar and ParaView read it: on
 # 4 ranks, each processor's particles in processorN/<time>/lagrangian (its
@@ -91,6 +122,7 @@ done
 c4=$SCRATCH/ranks4
 if [ -f "$c4/0.01/dem/state.json" ]; then
     python3 "$TESTS_DIR/solver/check_cloud.py" processors "$c4" 0.01 "4 ranks" || FAILED=1
+    python3 "$TESTS_DIR/solver/check_cloud.py" processors "$SCRATCH/ranks2" 0.01 "2 ranks" || FAILED=1
     if run_in "$c4" reconstructPar -time 0.01; then
         python3 "$TESTS_DIR/solver/check_cloud.py" reconstructed "$c4" 0.01 "4 ranks" || FAILED=1
     else
@@ -149,9 +181,8 @@ else
 fi
 
 # mpirun without -parallel would start N whole runs writing the same files:
-# refused by the solver, naming what to do. The DEM-only runner decomposes a
-# scene under mpirun (test_dem_parallel.sh), but not yet one with injection:
-# refused, saying so.
+# refused by the solver, naming what to do. (The DEM-only runner decomposes a
+# scene under mpirun: test_dem_parallel.sh.)
 m=$SCRATCH/mistaken
 cp -r "$ser" "$m"
 rm -rf "$m"/0.* "$m"/postProcessing
@@ -162,16 +193,9 @@ elif grep -q "without -parallel" "$m/log.nopar" && grep -q "decomposePar" "$m/lo
 else
     not_ok "mpirun -np 2 demPimpleFoam without -parallel is refused, naming decomposePar and -parallel" "$(grep -v '^ *$' "$m/log.nopar" | tail -5)"
 fi
-if (cd "$m" && timeout 120 mpirun --allow-run-as-root --oversubscribe -np 2 rust-dem run . --end 0.001 > log.dem 2>&1); then
-    not_ok "mpirun -np 2 rust-dem run of an injection scene is refused" "it ran: $(tail -3 "$m/log.dem")"
-elif grep -q "'injection' in a decomposed DEM-only run is not built yet" "$m/log.dem" && grep -q -- "--threads" "$m/log.dem"; then
-    ok "mpirun -np 2 rust-dem run of an injection scene is refused, saying to run one process with --threads"
-else
-    not_ok "mpirun -np 2 rust-dem run of an injection scene is refused, saying to run one process with --threads" "$(tail -5 "$m/log.dem")"
-fi
 [ -z "$(ls -d "$m"/0.* 2>/dev/null)" ] &&
-    ok "the refused runs wrote no time folder" ||
-    not_ok "the refused runs wrote no time folder" "$(ls "$m")"
+    ok "the refused run wrote no time folder" ||
+    not_ok "the refused run wrote no time folder" "$(ls "$m")"
 
 # The physics tutorials with a closed-form check, on 2 ranks with their own
 # decomposeParDict: the settling spheres against Schiller-Naumann (2 %) and
@@ -195,7 +219,10 @@ done
 e=$SCRATCH/ErgunBed
 cp -r "$REPO/tutorials/ErgunBed" "$e"
 foamDictionary -entry endTime -set 0.45 "$e/system/controlDict" >/dev/null
-if run_in "$e" blockMesh && par "$e" 2; then
+# (Its own decomposeParDict, across the bed's width: with the fluid split
+# across its height instead the fixed-bed figure moves from 8.6 to 10.3 %
+# of Ergun, with the DEM decomposed or whole on the master alike.)
+if run_in "$e" blockMesh && run_in "$e" decomposePar -force && par_run "$e" 2; then
     ok "ErgunBed on 2 ranks to t = 0.45 s"
     out=$(python3 "$e/check.py" "$e" 2>&1)
     rc=$?

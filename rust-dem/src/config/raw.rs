@@ -364,6 +364,19 @@ pub struct Coupling {
     pub face_conductance: Option<FaceConductance>,
     #[expect(dead_code, reason = "read by the solver")]
     pub concurrent_dem: Option<bool>,
+    #[expect(dead_code, reason = "read by the solver")]
+    pub parallel_dem: Option<ParallelDem>,
+}
+
+/// `parallelDem`: where the DEM of a decomposed run (mpirun -np N
+/// demPimpleFoam -parallel) lives (read by the solver; docs/parallel.md).
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum ParallelDem {
+    /// Decomposed with the mesh: each rank steps the particles in its cells.
+    Decomposed,
+    /// Whole on the master, the fluid gathered there each step.
+    Master,
 }
 
 #[derive(Debug, Deserialize)]

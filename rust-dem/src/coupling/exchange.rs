@@ -39,10 +39,11 @@ impl ExchangeSums {
 ///
 /// With the self-induced velocity correction on (`wake`), the particle felt
 /// beta (U - R - v): its velocity enters Us as v + R (its own wake R,
-/// coupling::self_induced), so that the fluid loses that same drag.
-pub fn accumulate(sums: &mut ExchangeSums, p: &Particles, exchange: &[(f64, Vec3)], wake: bool) {
+/// coupling::self_induced), so that the fluid loses that same drag. Only the
+/// first `owned` particles give (the rest are a decomposed run's ghosts).
+pub fn accumulate(sums: &mut ExchangeSums, p: &Particles, exchange: &[(f64, Vec3)], wake: bool, owned: usize) {
     debug_assert_eq!(exchange.len(), p.len());
-    for (i, ((&c, v), &(beta, explicit))) in p.cell.iter().zip(&p.vel).zip(exchange).enumerate() {
+    for (i, ((&c, v), &(beta, explicit))) in p.cell.iter().zip(&p.vel).zip(exchange).enumerate().take(owned) {
         sums.beta[c] += beta;
         let v = if wake { v + p.wake[i].r } else { *v };
         sums.beta_v[c] += v * beta;

@@ -37,10 +37,16 @@ impl CouplingFields {
         CouplingFields { sums, solid: Vec::new(), alpha: vec![1.0; n], satellites: void_fraction::satellite_points() }
     }
 
-    /// Map the particle volume to the void fraction; returns what was done
-    /// with the volume.
-    pub fn map_volume(&mut self, geo: &Geometry, p: &Particles, props: &CouplingProps) -> VolumeBalance {
-        void_fraction::solid_volume(&geo.mesh, p, props.void_fraction, &geo.per, &self.satellites, &mut self.solid);
+    /// Map the volume of the first `owned` particles to the void fraction,
+    /// summed over the ranks of `comm` when the DEM is decomposed; returns
+    /// what was done with the volume.
+    pub fn map_volume(&mut self, geo: &Geometry, p: &Particles, owned: usize, props: &CouplingProps, comm: Option<&crate::parallel::Comm>) -> VolumeBalance {
+        void_fraction::solid_volume(&geo.mesh, p, owned, props.void_fraction, &geo.per, &self.satellites, &mut self.solid);
+        if let Some(c) = comm {
+            // A decomposed DEM: each rank mapped its own particles, which
+            // may reach cells of other processors; the field is their sum.
+            c.sum(&mut self.solid);
+        }
         void_fraction::smooth_solid(&geo.mesh, &mut self.solid, props.smoothing);
         void_fraction::void_fraction(&geo.mesh, &mut self.solid, props.alpha_min, &mut self.alpha)
     }

@@ -51,10 +51,12 @@ pub struct VolumeBalance {
     pub clipped: f64,
 }
 
-/// Solid volume per cell from the particle positions.
+/// Solid volume per cell from the positions of the first `owned` particles
+/// (all but the ghosts of a decomposed run).
 pub fn solid_volume(
     mesh: &FoamMesh,
     p: &Particles,
+    owned: usize,
     model: VoidFractionModel,
     per: &Periodicity,
     satellites: &[Vec3],
@@ -65,7 +67,7 @@ pub fn solid_volume(
     let vol = |i: usize| 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
     match model {
         VoidFractionModel::Centre => {
-            for i in 0..p.len() {
+            for i in 0..owned {
                 out[p.cell[i]] += vol(i);
             }
         }
@@ -77,7 +79,7 @@ pub fn solid_volume(
             if ns == 0 {
                 return;
             }
-            let mut cells = vec![0u32; p.len() * ns];
+            let mut cells = vec![0u32; owned * ns];
             cells.par_chunks_mut(ns).with_min_len(256).enumerate().for_each(|(i, cs)| {
                 for (c, s) in cs.iter_mut().zip(satellites) {
                     let mut x = p.pos[i] + s * p.radius[i];
@@ -223,7 +225,7 @@ mod tests {
             p.push(k as u64, *x, Vec3::zeros(), 2e-4, 1.0, c);
         }
         let mut solid = Vec::new();
-        solid_volume(&mesh, &p, VoidFractionModel::Divided, &per, &satellite_points(), &mut solid);
+        solid_volume(&mesh, &p, p.len(), VoidFractionModel::Divided, &per, &satellite_points(), &mut solid);
         let mut alpha = vec![0.0; mesh.n_cells()];
         let bal = void_fraction(&mesh, &mut solid, 0.01, &mut alpha);
         let v = p.total_volume();

@@ -7,7 +7,9 @@ use crate::particles::Particles;
 /// Particles deposited: slower than `speed` [m/s] and touching a wall or
 /// another particle (at rest on a wall or held in a cluster). Costs a
 /// cell-list pass over all particles: call it once per CFD step at most.
-pub fn count(p: &Particles, geo: &Geometry, speed: f64) -> usize {
+/// Only the first `owned` are counted (the rest, a decomposed run's ghosts,
+/// are touched but counted by their own rank).
+pub fn count(p: &Particles, geo: &Geometry, speed: f64, owned: usize) -> usize {
     let n = p.len();
     let s2 = speed * speed;
     let slow: Vec<bool> = (0..n).map(|i| p.vel[i].norm_squared() < s2).collect();
@@ -29,5 +31,5 @@ pub fn count(p: &Particles, geo: &Geometry, speed: f64) -> usize {
             touching[j] = true;
         }
     }
-    (0..n).filter(|&i| touching[i] && slow[i]).count()
+    (0..owned.min(n)).filter(|&i| touching[i] && slow[i]).count()
 }

@@ -247,6 +247,22 @@ impl Injector {
         placed
     }
 
+    /// The box holding every position at which a particle of radius `r` can
+    /// be placed (before wrapping): a particle farther than the two radii
+    /// from it cannot stand in the way of a placement.
+    pub fn reach(&self, r: f64) -> (Vec3, Vec3) {
+        let mut half = Vec3::zeros();
+        for (e, h) in &self.axes {
+            let h = (h - 1.05 * r).max(0.0);
+            half += e.abs() * h;
+        }
+        if self.depth > 0.0 {
+            half.z += (self.depth - 1.05 * r).max(0.0);
+        }
+        let c = self.centre + self.inward * (1.05 * r);
+        (c - half, c + half)
+    }
+
     /// Particles owed and not yet placed (deferred for lack of room).
     pub fn backlog(&self) -> f64 {
         self.state.owed

@@ -172,6 +172,19 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
         (Some(_), None) => {}
         (None, _) => {}
     }
+    if let Some(par) = world.parallel.as_mut() {
+        // A decomposed DEM (the solver decomposes before it reads): every
+        // rank read the whole scene and keeps its own; the scene's counters
+        // stay with rank 0.
+        par.keep_owned(&mut world.particles, &mut world.contacts);
+        world.contacts.keep_order = true;
+        if !par.comm.is_master() {
+            world.stats.injected = 0;
+            world.stats.removed = 0;
+            world.stats.lost = 0;
+            world.stats.damping_limited = 0;
+        }
+    }
     world.refresh_void_fraction();
     Ok(())
 }

@@ -69,6 +69,17 @@ mod imp {
     }
 
     impl Comm {
+        /// The ranks of MPI_COMM_WORLD of an MPI the host started (the
+        /// solver's: OpenFOAM's Pstream, on MPI_COMM_WORLD).
+        pub fn host_world() -> Result<Comm> {
+            if !mpi::environment::is_initialized() {
+                return Err(DemError::State("a decomposed DEM needs MPI, which the host has not started".into()));
+            }
+            let world = mpi::topology::SimpleCommunicator::world();
+            let (rank, size) = (world.rank() as usize, world.size() as usize);
+            Ok(Comm { world, rank, size })
+        }
+
         /// Send `send[r]` to rank r, for every r (empty ones too); returns
         /// what each rank sent here, by rank.
         pub fn exchange(&self, send: &[Vec<f64>]) -> Result<Vec<Vec<f64>>> {
@@ -155,6 +166,10 @@ impl Comm {
 
 #[cfg(not(feature = "mpi"))]
 impl Comm {
+    /// Built without MPI: refused.
+    pub fn host_world() -> Result<Comm> {
+        Err(DemError::Input("this rust-dem was built without MPI (cargo's --no-default-features): a decomposed DEM needs the default features".into()))
+    }
     /// Built without MPI: there is one rank.
     pub fn exchange(&self, send: &[Vec<f64>]) -> Result<Vec<Vec<f64>>> {
         Ok(send.to_vec())

@@ -1,7 +1,9 @@
-//! The DEM decomposed over MPI ranks (docs/parallel.md): the domain is cut
-//! into a grid of equal boxes, one per rank; each rank owns the particles
-//! whose centres lie in its box and holds, behind them, ghost copies of the
-//! other ranks' particles that lie within the halo of its box.
+//! The DEM decomposed over MPI ranks (docs/parallel.md). Each rank owns the
+//! particles whose centres lie in its part of the domain ([`Split`]): a box
+//! of a grid of equal boxes (the DEM-only runner), or the cells of its
+//! processor of the decomposed mesh (the coupled solver). Behind its own
+//! particles it holds ghost copies of the other ranks' particles that lie
+//! within the halo of its part's bounding box.
 //!
 //! The particle arrays of a rank are `[owned | ghosts]`. The neighbour list
 //! is built over both, so an owned particle meets every partner it can
@@ -60,6 +62,64 @@ fn gap(x: f64, a: f64, b: f64) -> f64 {
     }
 }
 
+/// Squared distance from `x` to the box `(a, b)`, the shortest over the
+/// periodic images.
+pub fn box_dist2(x: &Vec3, (a, b): &(Vec3, Vec3), per: &Periodicity) -> f64 {
+    let mut d2 = 0.0;
+    for k in 0..3 {
+        let mut d = gap(x[k], a[k], b[k]);
+        if per.axes[k] {
+            let l = per.len[k];
+            d = d.min(gap(x[k] + l, a[k], b[k])).min(gap(x[k] - l, a[k], b[k]));
+        }
+        d2 += d * d;
+    }
+    d2
+}
+
+/// How the domain is split over the ranks.
+#[derive(Debug, Clone)]
+pub enum Split {
+    /// A grid of equal boxes (the DEM-only runner, from decomposeParDict's n).
+    Boxes(Domain),
+    /// The cells of a decomposed mesh (the coupled solver, from decomposePar):
+    /// the processor of each cell of the undecomposed mesh, and the bounding
+    /// box of each processor's cells (where its particles can be).
+    Cells {
+        /// Processor of each cell.
+        processor: Vec<u32>,
+        /// Bounding box of each processor's cells [m].
+        bounds: Vec<(Vec3, Vec3)>,
+    },
+}
+
+impl Split {
+    /// Number of parts.
+    pub fn ranks(&self) -> usize {
+        match self {
+            Split::Boxes(d) => d.ranks(),
+            Split::Cells { bounds, .. } => bounds.len(),
+        }
+    }
+
+    /// The rank owning a particle at `x` in `cell`.
+    pub fn owner(&self, x: &Vec3, cell: usize) -> usize {
+        match self {
+            Split::Boxes(d) => d.owner(x),
+            Split::Cells { processor, .. } => processor[cell] as usize,
+        }
+    }
+
+    /// Squared distance from `x` to the part of rank `r` (to its bounding
+    /// box, for cells), the shortest over the periodic images.
+    pub fn dist2(&self, x: &Vec3, r: usize, per: &Periodicity) -> f64 {
+        match self {
+            Split::Boxes(d) => d.dist2(x, r, per),
+            Split::Cells { bounds, .. } => box_dist2(x, &bounds[r], per),
+        }
+    }
+}
+
 impl Domain {
     /// The grid `n` over the box `lo`, `lo + len`.
     pub fn new(n: [usize; 3], lo: Vec3, len: Vec3) -> Domain {
@@ -104,17 +164,7 @@ impl Domain {
     /// Squared distance from `x` to the box of rank `r`, the shortest over
     /// the periodic images.
     pub fn dist2(&self, x: &Vec3, r: usize, per: &Periodicity) -> f64 {
-        let (a, b) = self.bounds(r);
-        let mut d2 = 0.0;
-        for k in 0..3 {
-            let mut d = gap(x[k], a[k], b[k]);
-            if per.axes[k] {
-                let l = per.len[k];
-                d = d.min(gap(x[k] + l, a[k], b[k])).min(gap(x[k] - l, a[k], b[k]));
-            }
-            d2 += d * d;
-        }
-        d2
+        box_dist2(x, &self.bounds(r), per)
     }
 }
 
@@ -187,7 +237,7 @@ pub struct Decomposed {
     /// The ranks.
     pub comm: Comm,
     /// The split of the domain.
-    pub domain: Domain,
+    pub split: Split,
     /// Particles `[0, owned)` are this rank's; the rest are ghosts.
     pub owned: usize,
     /// Per rank: the owned particles it holds as ghosts, in its order.
@@ -207,19 +257,14 @@ pub struct Decomposed {
 
 impl Decomposed {
     /// This rank of `comm` in the split `domain` (as many boxes as ranks).
-    pub fn new(comm: Comm, domain: Domain) -> Result<Decomposed> {
-        if domain.ranks() != comm.size() {
-            return Err(DemError::Input(format!(
-                "the split {:?} has {} boxes, but the run has {} ranks",
-                domain.n,
-                domain.ranks(),
-                comm.size()
-            )));
+    pub fn new(comm: Comm, split: Split) -> Result<Decomposed> {
+        if split.ranks() != comm.size() {
+            return Err(DemError::Input(format!("the domain is split into {} parts, but the run has {} ranks", split.ranks(), comm.size())));
         }
         let size = comm.size();
         Ok(Decomposed {
             comm,
-            domain,
+            split,
             owned: 0,
             send: vec![Vec::new(); size],
             recv: vec![(0, 0); size],
@@ -235,7 +280,7 @@ impl Decomposed {
     pub fn keep_owned(&mut self, p: &mut Particles, list: &mut NeighbourList) {
         list.invalidate(p);
         let me = self.comm.rank();
-        let remove: Vec<bool> = p.pos.iter().map(|x| self.domain.owner(x) != me).collect();
+        let remove: Vec<bool> = p.pos.iter().zip(&p.cell).map(|(x, &c)| self.split.owner(x, c) != me).collect();
         p.retain(&remove);
         self.owned = p.len();
         self.send.iter_mut().for_each(Vec::clear);
@@ -264,7 +309,7 @@ impl Decomposed {
         p.truncate(self.owned);
 
         // Particles that left the box, with every history they take part in.
-        let dest: Vec<usize> = p.pos.iter().map(|x| self.domain.owner(x)).collect();
+        let dest: Vec<usize> = p.pos.iter().zip(&p.cell).map(|(x, &c)| self.split.owner(x, c)).collect();
         let leaving: HashMap<u64, usize> = (0..p.len()).filter(|&i| dest[i] != me).map(|i| (p.id[i], dest[i])).collect();
         let mut send: Vec<Vec<f64>> = vec![Vec::new(); size];
         if !leaving.is_empty() {
@@ -339,7 +384,7 @@ impl Decomposed {
         let mut out: Vec<Vec<f64>> = vec![Vec::new(); size];
         for i in 0..p.len() {
             for r in (0..size).filter(|&r| r != me) {
-                if self.domain.dist2(&p.pos[i], r, per) < halo * halo {
+                if self.split.dist2(&p.pos[i], r, per) < halo * halo {
                     self.send[r].push(i as u32);
                     let o = &mut out[r];
                     o.push(word(p.id[i]));
@@ -404,6 +449,33 @@ impl Decomposed {
         }
         self.forwards += 1;
         Ok(())
+    }
+
+    /// On every rank: the owned particles of all ranks for which `keep`
+    /// holds (by index), with their ids, positions and radii only, in id
+    /// order (what an injection must keep clear of).
+    pub fn gather_where(&self, p: &Particles, keep: impl Fn(usize) -> bool) -> Result<Particles> {
+        let mut msg = Vec::new();
+        for i in (0..self.owned).filter(|&i| keep(i)) {
+            msg.push(word(p.id[i]));
+            push3(&mut msg, &p.pos[i]);
+            msg.push(p.radius[i]);
+        }
+        let send = vec![msg; self.comm.size()];
+        let got = self.comm.exchange(&send)?;
+        let mut all: Vec<(u64, Vec3, f64)> = Vec::new();
+        for (from, w) in got.iter().enumerate() {
+            if w.len() % 5 != 0 {
+                return Err(garbled("injection", from));
+            }
+            all.extend(w.chunks_exact(5).map(|g| (bits(g[0]), get3(&g[1..]), g[4])));
+        }
+        all.sort_by_key(|a| a.0);
+        let mut out = Particles::default();
+        for (id, x, r) in all {
+            out.push(id, x, Vec3::zeros(), r, 1.0, 0);
+        }
+        Ok(out)
     }
 
     /// The whole scene on rank 0 (None on the others): every rank's owned
