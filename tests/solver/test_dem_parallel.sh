@@ -53,12 +53,12 @@ dem_run() {     # dem_run CASE N ARGS...: rust-dem run with N processes (1: no m
     fi
 }
 # compare A B [SHIFT]: largest and median distance of the same ids between
-# two states (periodic box), "MAX MEDIAN", or "ids differ"; SHIFT [m] is
-# taken off B's positions.
+# two states, "MAX MEDIAN", or "ids differ"; SHIFT [m] is taken off B's
+# positions. The periodic lengths are migrationBox's, or BOX's ("inf": none).
 compare() {
     python3 - "$@" <<'PY'
-import json, math, sys
-L = [0.008, 0.004, 0.004]
+import json, math, os, sys
+L = [float(x) for x in os.environ.get("BOX", "0.008 0.004 0.004").split()]
 a, b = (json.load(open(f))["particles"] for f in sys.argv[1:3])
 shift = float(sys.argv[3]) if len(sys.argv) > 3 else 0.0
 pa, pb = dict(zip(a["id"], a["pos"])), dict(zip(b["id"], b["pos"]))
@@ -176,6 +176,38 @@ PY
         not_ok "$n processes, 0.1 s: no particle lost or duplicated, momentum kept" "migrations '$mig', rows '$rows', states with ids 0-895: '$ids', momentum change $drift"
     fi
 done
+
+# --- Injection, decomposed: the orifice tutorial's patch injection at a fixed
+# rate (as test_dem_only.sh), split across the inlet so that both processes
+# place particles; every process runs the same injector over the particles
+# that can stand in the way, each keeps those in its part. To t = 0.01 s
+# (480 sub-steps, 130 particles, most of them on the walls): the serial
+# run's ids, at its positions to round-off (measured 2.8e-16 m; by 0.02 s
+# the cohesive wall contacts' thresholds have amplified it to 2e-5 m, as
+# they amplify any change of the sums' order).
+inj=$SCRATCH/inject
+cp -r "$REPO/tutorials/orificePlug2D" "$inj"
+run_in "$inj" blockMesh || { not_ok "blockMesh of the orifice" "$(tail -3 "$inj/log.blockMesh")"; finish; }
+foamDictionary -entry injection.startTime -set 0 "$inj/constant/demProperties" >/dev/null
+foamDictionary -entry injection.velocity -set "(0.3 0 0)" "$inj/constant/demProperties" >/dev/null
+foamDictionary -entry injection.solidsFraction -remove "$inj/constant/demProperties" >/dev/null
+foamDictionary -entry injection.rate -set 13000 "$inj/constant/demProperties" >/dev/null
+foamDictionary -entry coeffs.n -set "(1 2 1)" "$inj/system/decomposeParDict" >/dev/null
+injp=$SCRATCH/injectPar
+cp -r "$inj" "$injp"
+dem_run "$inj" 1 --end 0.01 --step 5e-4 --write 0.01 || { not_ok "serial rust-dem run with injection" "$(tail -5 "$inj/log.run")"; finish; }
+if dem_run "$injp" 2 --end 0.01 --step 5e-4 --write 0.01; then
+    r=$(BOX="inf inf 0.0012" compare "$inj/0.01/dem/state.json" "$injp/0.01/dem/state.json")
+    n=$(python3 -c "import json, sys; print(len(json.load(open(sys.argv[1]))['particles']['id']))" "$inj/0.01/dem/state.json")
+    echo "    injection, 2 processes against serial at t = 0.01 s ($n particles): largest and median distance $r m"
+    if [ "${n:-0}" -gt 100 ] && python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) < 1e-14 else 1)" "${r%% *}" 2>/dev/null; then
+        ok "injection on 2 processes: the serial run's $n particles and ids, within 1e-14 m of their serial positions"
+    else
+        not_ok "injection on 2 processes: the serial run's particles at its positions" "$n particles; $r"
+    fi
+else
+    not_ok "mpirun -np 2 rust-dem run with injection" "$(tail -5 "$injp/log.run")"
+fi
 
 # --- Refusals, each naming the file and keyword.
 bad=$(copy_case bad)
