@@ -22,6 +22,10 @@
 //! as the outer step, writeInterval) unless given on the command line, writes
 //! `<time>/dem/{state.json,particles.vtk}` and `postProcessing/dem/<start>/dem.dat`,
 //! and restarts from `<startTime>/dem/state.json` when it exists.
+//! Under `mpirun -np N` it decomposes the scene over the N processes into the
+//! `n (nx ny nz)` equal boxes of system/decomposeParDict (parallel.rs); rank
+//! 0 writes the same files as a serial run, which any number of processes
+//! restarts from.
 //!
 //! Every case file is read with OpenFOAM's own reader, through the
 //! `demDictToJson` utility that `./Allwmake` builds (see `config::tree`).

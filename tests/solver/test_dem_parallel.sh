@@ -112,10 +112,11 @@ for c in "$two:2" "$four:4"; do
 done
 
 # Restart from a written time on another number of processes (4 -> 2),
-# against a serial restart of the serial state at the same time: the same
-# to round-off 96 sub-steps later. (A restart is not the straight run to
-# the last bit in this scene, serial or not: the serial restart differs
-# from the straight serial run by a few nanometres by then; docs/parallel.md.)
+# against a serial restart of the serial state at the same time (which is
+# the straight serial run to the same end, to the last bit): the same to
+# round-off 96 sub-steps later. (Against the straight run to 0.005 s it
+# would not be: the last step of a run to 0.002 s ends on the end time, a
+# step shorter by round-off, and this scene's thresholds make that 3e-9 m.)
 rs=$(copy_case restart "(2 1 1)")
 cp -r "$four/0.001" "$rs"/
 rss=$(copy_case restartSerial)

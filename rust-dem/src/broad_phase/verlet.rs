@@ -41,6 +41,9 @@ pub type ContactKey = (u64, u64);
 /// Marks wall partners in a [`ContactKey`].
 pub const WALL: u64 = 1 << 63;
 
+/// A particle that was not in the last build ([`NeighbourList::remap`]).
+pub const NOT_BUILT: u32 = u32::MAX;
+
 /// One candidate wall triangle of a particle, with its contact history and
 /// the scratch of the current step.
 #[derive(Debug, Clone, Copy)]
@@ -97,6 +100,13 @@ pub struct NeighbourList {
     /// decomposed run sorts its owned particles itself and keeps its
     /// ghosts behind them, parallel.rs).
     pub keep_order: bool,
+    /// For the next build, when the particle set changed since the last
+    /// one while the lists stayed valid (a decomposed run's migration and
+    /// new ghosts): each particle's index at the last build, or
+    /// [`NOT_BUILT`]. Histories then come from the old lists through it,
+    /// except those in `pending` (a migrant's, from its old rank), which
+    /// take precedence.
+    pub remap: Option<Vec<u32>>,
     cells: CellList,
 }
 
@@ -156,6 +166,36 @@ impl NeighbourList {
         map
     }
 
+    /// The active histories of particle `i` (its pairs and walls), by key
+    /// as [`Self::active`] gives them; empty unless the lists are valid for
+    /// the particles as they are.
+    pub fn histories_of(&self, p: &Particles, i: usize) -> Vec<(ContactKey, History)> {
+        let mut out = Vec::new();
+        if !self.valid || self.x_build.len() != p.len() || i >= p.len() {
+            return out;
+        }
+        let id = &p.id;
+        let mut pair = |k: usize| {
+            let h = self.hist[k];
+            if h.damping >= 0.0 {
+                let (a, b) = (id[self.pi[k] as usize], id[self.pj[k] as usize]);
+                out.push(if a < b { ((a, b), h) } else { ((b, a), h.mirrored()) });
+            }
+        };
+        for k in self.start[i] as usize..self.start[i + 1] as usize {
+            pair(k);
+        }
+        for &k in &self.rev[self.rev_start[i] as usize..self.rev_start[i + 1] as usize] {
+            pair(k as usize);
+        }
+        for s in &self.walls[i] {
+            if s.hist.damping >= 0.0 {
+                out.push(((id[i], WALL | s.tri as u64), s.hist));
+            }
+        }
+        out
+    }
+
     /// Keep the active histories by id before the particle indices change
     /// (removal, insertion); the next build restores them.
     pub fn invalidate(&mut self, p: &Particles) {
@@ -209,8 +249,9 @@ impl NeighbourList {
         // particles moved), each new pair is looked up in the old lists
         // through the permutation of the spatial sort, with no hashing;
         // otherwise by particle ids from `pending`, kept by `invalidate`.
-        let reuse = self.valid && self.x_build.len() == p.len();
-        let known = if reuse { HashMap::default() } else { std::mem::take(&mut self.pending) };
+        let remap = self.remap.take();
+        let reuse = self.valid && (remap.is_some() || self.x_build.len() == p.len());
+        let known = if reuse && remap.is_none() { HashMap::default() } else { std::mem::take(&mut self.pending) };
         self.pending.clear();
         let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
         let cutoff = 2.0 * r_max + skin;
@@ -293,17 +334,29 @@ impl NeighbourList {
             count_j[j as usize + 1] += 1;
         }
         let id = &p.id;
+        let by_id = |i: u32, j: u32| {
+            let (a, b) = (id[i as usize], id[j as usize]);
+            if a < b { known.get(&(a, b)).copied() } else { known.get(&(b, a)).map(|h| h.mirrored()) }
+        };
+        // The index of new particle k at the last build.
+        let was = |k: u32| match &remap {
+            Some(m) => m[order[k as usize] as usize],
+            None => order[k as usize],
+        };
         self.hist = self
             .pi
             .par_iter()
             .zip(self.pj.par_iter())
             .map(|(&i, &j)| match &old {
-                Some(o) => o.pair(order[i as usize], order[j as usize]),
-                None => {
-                    let (a, b) = (id[i as usize], id[j as usize]);
-                    let h = if a < b { known.get(&(a, b)).copied() } else { known.get(&(b, a)).map(|h| h.mirrored()) };
-                    h.unwrap_or_default()
+                Some(o) if remap.is_none() => o.pair(order[i as usize], order[j as usize]),
+                Some(o) => {
+                    let h = if known.is_empty() { None } else { by_id(i, j) };
+                    h.unwrap_or_else(|| {
+                        let (a, b) = (was(i), was(j));
+                        if a == NOT_BUILT || b == NOT_BUILT { History::default() } else { o.pair(a, b) }
+                    })
                 }
+                None => by_id(i, j).unwrap_or_default(),
             })
             .collect();
         for i in 0..n {
@@ -334,9 +387,14 @@ impl NeighbourList {
                 };
                 for &t in candidates {
                     if (x - walls.triangles[t].closest_point(&x)).norm_squared() < reach * reach {
+                        let by_id = || known.get(&(id[i], WALL | t as u64)).copied();
                         let hist = match &old {
-                            Some(o) => o.wall(order[i], t as u32),
-                            None => known.get(&(id[i], WALL | t as u64)).copied().unwrap_or_default(),
+                            Some(o) if remap.is_none() => o.wall(order[i], t as u32),
+                            Some(o) => by_id().unwrap_or_else(|| match remap.as_ref().map(|m| m[order[i] as usize]) {
+                                Some(a) if a != NOT_BUILT => o.wall(a, t as u32),
+                                _ => History::default(),
+                            }),
+                            None => by_id().unwrap_or_default(),
                         };
                         slots.push(WallSlot { tri: t as u32, hist, closest: Vec3::zeros(), overlap: 0.0, interior: false });
                     }

@@ -32,6 +32,7 @@ pub use comm::Comm;
 pub use comm::Universe;
 
 use crate::Vec3;
+use crate::broad_phase::verlet::NOT_BUILT;
 use crate::broad_phase::{ContactKey, HashMap, NeighbourList, Periodicity, WALL, particle_skins, spatial_order};
 use crate::contact::{History, SubState};
 use crate::error::{DemError, Result};
@@ -305,23 +306,39 @@ impl Decomposed {
     /// `list.pending` for the build that follows.
     pub fn redistribute(&mut self, p: &mut Particles, list: &mut NeighbourList, per: &Periodicity, skin: f64, adaptive: Option<f64>) -> Result<Option<Vec<f64>>> {
         let (me, size) = (self.comm.rank(), self.comm.size());
-        list.invalidate(p);
-        p.truncate(self.owned);
+        // While the lists are valid (no particle added or removed since the
+        // build), the histories stay in them and the build after this takes
+        // them through each particle's index at the last build; otherwise
+        // they were kept by id (NeighbourList::invalidate).
+        let fast = list.valid && list.build_positions().len() == p.len();
+        let was: Option<HashMap<u64, u32>> = fast.then(|| p.id.iter().enumerate().map(|(k, &id)| (id, k as u32)).collect());
+        if !fast {
+            list.invalidate(p);
+        }
 
-        // Particles that left the box, with every history they take part in.
-        let dest: Vec<usize> = p.pos.iter().zip(&p.cell).map(|(x, &c)| self.split.owner(x, c)).collect();
-        let leaving: HashMap<u64, usize> = (0..p.len()).filter(|&i| dest[i] != me).map(|i| (p.id[i], dest[i])).collect();
-        let mut send: Vec<Vec<f64>> = vec![Vec::new(); size];
+        // Particles that left their part, with every history they take part in.
+        let dest: Vec<usize> = p.pos[..self.owned].iter().zip(&p.cell).map(|(x, &c)| self.split.owner(x, c)).collect();
+        let leaving: HashMap<u64, usize> = (0..self.owned).filter(|&i| dest[i] != me).map(|i| (p.id[i], dest[i])).collect();
+        let mut hist: HashMap<u64, Vec<(ContactKey, History)>> = HashMap::default();
         if !leaving.is_empty() {
-            let mut hist: HashMap<u64, Vec<(ContactKey, History)>> = HashMap::default();
-            for (k, h) in &list.pending {
-                if leaving.contains_key(&k.0) {
-                    hist.entry(k.0).or_default().push((*k, *h));
+            if fast {
+                for i in (0..self.owned).filter(|&i| dest[i] != me) {
+                    hist.insert(p.id[i], list.histories_of(p, i));
                 }
-                if k.1 & WALL == 0 && leaving.contains_key(&k.1) {
-                    hist.entry(k.1).or_default().push((*k, *h));
+            } else {
+                for (k, h) in &list.pending {
+                    if leaving.contains_key(&k.0) {
+                        hist.entry(k.0).or_default().push((*k, *h));
+                    }
+                    if k.1 & WALL == 0 && leaving.contains_key(&k.1) {
+                        hist.entry(k.1).or_default().push((*k, *h));
+                    }
                 }
             }
+        }
+        p.truncate(self.owned);
+        let mut send: Vec<Vec<f64>> = vec![Vec::new(); size];
+        if !leaving.is_empty() {
             let mut remove = vec![false; p.len()];
             for i in 0..p.len() {
                 if dest[i] == me {
@@ -411,6 +428,9 @@ impl Decomposed {
                     s.push(g[14]);
                 }
             }
+        }
+        if let Some(was) = was {
+            list.remap = Some(p.id.iter().map(|id| was.get(id).copied().unwrap_or(NOT_BUILT)).collect());
         }
         self.redistributions += 1;
         Ok(skins)
