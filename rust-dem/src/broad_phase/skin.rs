@@ -42,12 +42,26 @@ pub const MIN_STEPS: f64 = 10.0;
 /// v_r crosses half the shared one; every other particle gets `skin`.
 pub fn particle_skins(vel: &[Vec3], skin: f64, h: f64) -> Vec<f64> {
     let speed: Vec<f64> = vel.iter().map(|v| v.norm()).collect();
-    if speed.is_empty() {
-        return Vec::new();
+    match shared_quantile(&speed) {
+        Some(v_q) => skins_at(&speed, skin, h, v_q),
+        None => Vec::new(),
     }
-    let mut sorted = speed.clone();
+}
+
+/// The speed of the SHARED_QUANTILE among `speed` (None when empty).
+pub fn shared_quantile(speed: &[f64]) -> Option<f64> {
+    if speed.is_empty() {
+        return None;
+    }
+    let mut sorted = speed.to_vec();
     let k = ((speed.len() - 1) as f64 * SHARED_QUANTILE) as usize;
     let (_, v_q, _) = sorted.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+    Some(*v_q)
+}
+
+/// [`particle_skins`] for the speeds `speed` [m/s] with the quantile speed
+/// `v_q` [m/s] given (a decomposed run takes it over all ranks' particles).
+pub fn skins_at(speed: &[f64], skin: f64, h: f64, v_q: f64) -> Vec<f64> {
     let v_r = v_q.max(skin / (2.0 * MIN_STEPS * h));
     let cap = MAX_RATIO * skin;
     speed.iter().map(|&v| if v > v_r { (skin * (v / v_r)).min(cap) } else { skin }).collect()

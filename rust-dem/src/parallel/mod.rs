@@ -33,7 +33,8 @@ pub use comm::Universe;
 
 use crate::Vec3;
 use crate::broad_phase::verlet::NOT_BUILT;
-use crate::broad_phase::{ContactKey, HashMap, NeighbourList, Periodicity, WALL, particle_skins, spatial_order};
+use crate::broad_phase::skin::{shared_quantile, skins_at};
+use crate::broad_phase::{ContactKey, HashMap, NeighbourList, Periodicity, WALL, spatial_order};
 use crate::contact::{History, SubState};
 use crate::error::{DemError, Result};
 use crate::particles::Particles;
@@ -388,7 +389,20 @@ impl Decomposed {
             let order = spatial_order(&p.pos, 2.0 * r_local + skin);
             p.permute(&order);
         }
-        let mut skins = adaptive.map(|h| particle_skins(&p.vel, skin, h));
+        // Skins from the speeds' quantile over every rank's particles: the
+        // serial run's, so that the lists are rebuilt as often.
+        let mut skins = match adaptive {
+            Some(h) => {
+                let speed: Vec<f64> = p.vel.iter().map(|v| v.norm()).collect();
+                let send = vec![speed.clone(); self.comm.size()];
+                let all: Vec<f64> = self.comm.exchange(&send)?.concat();
+                Some(match shared_quantile(&all) {
+                    Some(v_q) => skins_at(&speed, skin, h, v_q),
+                    None => Vec::new(),
+                })
+            }
+            None => None,
+        };
         let s_local = skins.as_ref().map_or(skin, |s| s.iter().cloned().fold(skin, f64::max));
         let mut reach = [r_local, s_local];
         self.comm.max(&mut reach);
