@@ -820,7 +820,7 @@ impl World {
         let src = self.settings.source.display().to_string();
         if self.wake_kernel.is_some() {
             return Err(DemError::Input(format!(
-                "{src}: coupling.selfInducedKernel is not built for a decomposed DEM yet (docs/parallel.md): remove it, or run as one process"
+                "{src}: coupling.selfInducedKernel is not built for a decomposed DEM yet (docs/parallel.md): remove it, set coupling/parallelDem master (the DEM whole on the first rank), or run as one process"
             )));
         }
         let mut par = crate::parallel::Decomposed::new(comm, split)?;
