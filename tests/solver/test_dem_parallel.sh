@@ -210,6 +210,23 @@ else
     not_ok "mpirun -np 2 rust-dem run with injection" "$(tail -5 "$injp/log.run")"
 fi
 
+# --- A failure on a rank ends the run on every rank (MPI_Abort), not a hang:
+# a particle at 200 m/s in rank 1's box crushes its neighbours until the
+# overlap limit stops the DEM.
+flt=$(copy_case fault)
+{ head -1 "$base/particles.txt"; grep -v '^#' "$base/particles.txt" | head -100
+  echo "6.0e-3 2.0e-3 2.0e-3 2e-4 0 200 0"
+  grep -v '^#' "$base/particles.txt" | awk '$1 > 5.0e-3 && $1 < 7.0e-3' | head -50; } > "$flt/particles.txt.new"
+mv "$flt/particles.txt.new" "$flt/particles.txt"
+start=$SECONDS
+dem_run "$flt" 2 --end 0.01
+rc=$?
+if [ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] && grep -q "rust-dem run: error on process [01] of 2: particles .* overlap by" "$flt/log.run"; then
+    ok "an error on a rank ends the 2-process run (status $rc after $((SECONDS - start)) s, the error named with its process)"
+else
+    not_ok "an error on a rank ends the 2-process run" "status $rc after $((SECONDS - start)) s" "$(grep -v '^\[' "$flt/log.run" | tail -4)"
+fi
+
 # --- Refusals, each naming the file and keyword.
 bad=$(copy_case bad)
 dem_run "$bad" 3 --end 0.001
