@@ -568,12 +568,10 @@ impl World {
         self.stats.lost += removed.lost;
         let t0 = lap(&mut self.timers.locate, t0);
 
-        if let Some(par) = self.parallel.as_ref() {
-            if exchange {
-                // Each rank summed what its own particles gave: the fluid
-                // gets the sum over the ranks.
-                reduce_sums(&mut self.coupling.sums, &par.comm);
-            }
+        if let Some(par) = self.parallel.as_ref().filter(|_| exchange) {
+            // Each rank summed what its own particles gave: the fluid gets
+            // the sum over the ranks.
+            reduce_sums(&mut self.coupling.sums, &par.comm);
         }
         // Void fraction from the end-of-step positions.
         if self.void_fraction_on {

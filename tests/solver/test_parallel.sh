@@ -114,6 +114,20 @@ else
     not_ok "orificePlug2D on 2 ranks with parallelDem master" "$(grep -v '^ *$' "$cm/log.demPimpleFoam" | tail -8)"
 fi
 
+# The tutorial's own Allrun with --ranks 2: the start-up serially, then
+# decomposePar at the injection start and the injection on 2 ranks.
+ca=$SCRATCH/allrun2
+cp -r "$ser" "$ca"
+rm -rf "$ca"/0.* "$ca"/postProcessing "$ca"/log.*
+if (cd "$ca" && ./Allrun --ranks 2 --no-plots --no-cache > log.Allrun 2>&1) &&
+        grep -q "mpirun -np 2 demPimpleFoam -parallel" "$ca/log.Allrun" &&
+        grep -q "decomposed run on 2 processors" "$ca/log.demPimpleFoam" && [ -f "$ca/0.01/U" ]; then
+    ok "./Allrun --ranks 2: the start-up serially, the injection on 2 ranks, the last time reconstructed"
+    vs_serial "$ca" "./Allrun --ranks 2"
+else
+    not_ok "./Allrun --ranks 2" "$(tail -8 "$ca/log.Allrun")"
+fi
+
 # The cloud of a decomposed run, as reconstructPar and ParaView read it: on
 # 4 ranks, each processor's particles in processorN/<time>/lagrangian (its
 # own cell labels in positions), together the state's; after reconstructPar
