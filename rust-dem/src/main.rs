@@ -196,6 +196,14 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
     let step = opts.step.or_else(|| get("deltaT")).unwrap_or(50.0 * world.dem_dt);
     let write = opts.write.or_else(|| get("writeInterval")).unwrap_or(end - start);
 
+    // Decomposed before a restart's state is read: each rank then takes its
+    // part of it (as the writing run had it, on as many ranks).
+    #[cfg(feature = "mpi")]
+    if let Some(u) = &universe {
+        let comm = u.world();
+        let n = decomposition_of(case, comm.size())?;
+        world.decompose(comm, n)?;
+    }
     let start_name = time_name(start);
     let restart = case.join(&start_name).join("dem");
     if restart.join("state.json").exists() {
@@ -205,12 +213,6 @@ fn run(case: &Path, opts: RunOptions) -> Result<()> {
         eprintln!("rust-dem run: restarting from {}", restart.display());
     } else {
         world.time = start;
-    }
-    #[cfg(feature = "mpi")]
-    if let Some(u) = &universe {
-        let comm = u.world();
-        let n = decomposition_of(case, comm.size())?;
-        world.decompose(comm, n)?;
     }
     let decomposed = world.parallel.as_ref().map(|p| (p.comm.rank(), p.comm.size()));
     let master = decomposed.is_none_or(|(r, _)| r == 0);

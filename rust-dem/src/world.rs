@@ -719,6 +719,13 @@ impl World {
         let skin = self.settings.skin;
         let t0 = std::time::Instant::now();
         if let Some(par) = self.parallel.as_mut() {
+            // A restart on as many ranks as the run that wrote the state:
+            // its ghosts and lists of the last build, made again.
+            if let Some((build, skins)) = par.restore_ghosts(&mut self.particles, &geo.per)? {
+                self.contacts.restore_build = Some(build);
+                self.contacts.restore_skins = Some(skins);
+                self.contacts.rebuild(&mut self.particles, &geo.walls, skin, None, &geo.per);
+            }
             // Decomposed: one rebuild on every rank when one needs it (with
             // the migration and the new ghosts), else the ghosts' update.
             let local = par.needs_rebuild(&self.contacts, &self.particles, &geo.per);

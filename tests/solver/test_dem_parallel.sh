@@ -178,6 +178,32 @@ PY
     fi
 done
 
+# --- A restart on as many ranks continues bit for bit: from the long runs'
+# t = 0.05 s to 0.1 s (2,350 sub-steps of clusters crossing between the
+# ranks), against the straight runs. The state keeps each particle's rank
+# and place, the lists' last build and each rank's copy of the pairs it
+# shares with another.
+for c in "long2:2" "long4:4"; do
+    d=$SCRATCH/${c%:*}; n=${c#*:}
+    [ -f "$d/0.1/dem/state.json" ] || continue
+    rr=$SCRATCH/restart-${c%:*}
+    mkdir -p "$rr"
+    cp -r "$d/constant" "$d/system" "$d/particles.txt" "$d/0.05" "$rr"/
+    foamDictionary -entry startTime -set 0.05 "$rr/system/controlDict" >/dev/null
+    if dem_run "$rr" "$n" --end 0.1 --write 0.025 && same_dem_state "$d/0.1/dem/state.json" "$rr/0.1/dem/state.json"; then
+        ok "$n processes restarted at t = 0.05 s end in the straight run's state at 0.1 s, to the last bit"
+    else
+        not_ok "$n processes restarted at t = 0.05 s end in the straight run's state" "$(tail -3 "$rr/log.run")" \
+            "$(python3 - "$d/0.1/dem/state.json" "$rr/0.1/dem/state.json" <<'PY' 2>&1
+import json, math, sys
+a, b = (json.load(open(f))["particles"] for f in sys.argv[1:3])
+A, B = dict(zip(a["id"], a["pos"])), dict(zip(b["id"], b["pos"]))
+print("largest distance", max(math.dist(A[i], B[i]) for i in A) if set(A) == set(B) else "ids differ")
+PY
+)"
+    fi
+done
+
 # --- Injection, decomposed: the orifice tutorial's patch injection at a fixed
 # rate (as test_dem_only.sh), split across the inlet so that both processes
 # place particles; every process runs the same injector over the particles

@@ -32,6 +32,24 @@ struct State {
     /// Plug-monitor state (absent in states written without a monitor).
     #[serde(default)]
     monitor: Option<crate::monitor::MonitorState>,
+    /// A decomposed run's (parallel.rs; absent otherwise): what a restart on
+    /// as many ranks needs to continue to the last bit. A serial run, or one
+    /// on another number of ranks, reads the state without it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    decomposed: Option<DecomposedState>,
+}
+
+/// The ranks of the run that wrote a state, each particle's rank and place
+/// there, the halo of the lists' last build, and each rank's own copy of
+/// the pairs it shares with another (`list_build` and `list_skin` are then
+/// every particle's, or empty when some rank's lists were not valid).
+#[derive(Serialize, Deserialize)]
+struct DecomposedState {
+    ranks: usize,
+    rank_of: Vec<u32>,
+    order_of: Vec<u32>,
+    halo: f64,
+    rank_history: Vec<(u32, u64, u64, History)>,
 }
 
 const FORMAT: &str = "rust-dem state 2";
@@ -49,18 +67,20 @@ pub fn write_state(world: &World, dir: &Path) -> Result<()> {
     // state a serial run would, without the lists' build positions (a
     // restart rebuilds them); every rank must call this.
     let gathered;
+    let mut decomposed = None;
     let (particles, history, list_build, list_skin, stats) = match &world.parallel {
         Some(par) => {
             let active = world.contacts.active(&world.particles);
             let figures = world.figures();
-            let Some((p, h)) = par.gather(&world.particles, &active)? else { return Ok(()) };
+            let Some(g) = par.gather(&world.particles, &world.contacts, &active)? else { return Ok(()) };
             let mut stats = world.stats.clone();
             stats.injected = figures.injected;
             stats.removed = figures.removed;
             stats.lost = figures.lost;
             stats.damping_limited = figures.damping_limited;
-            gathered = p;
-            (&gathered, h, Vec::new(), Vec::new(), stats)
+            decomposed = Some(DecomposedState { ranks: g.ranks, rank_of: g.rank_of, order_of: g.order_of, halo: g.halo, rank_history: g.rank_history });
+            gathered = g.particles;
+            (&gathered, g.history, g.build, g.skins, stats)
         }
         None => {
             let mut history: Vec<(u64, u64, History)> = world.contacts.active(&world.particles).into_iter().map(|(k, v)| (k.0, k.1, v)).collect();
@@ -84,6 +104,7 @@ pub fn write_state(world: &World, dir: &Path) -> Result<()> {
         injector: world.injector.as_ref().map(|i| i.state.clone()),
         stats,
         monitor: world.monitor_state,
+        decomposed,
     };
     // The outputs first and the state last, by a rename: a time with
     // state.json has everything (the solver writes its fields before).
@@ -163,8 +184,8 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
     world.particles = p;
     world.contacts = Default::default();
     world.contacts.pending = s.history.into_iter().map(|(a, b, v)| ((a, b), v)).collect();
-    world.contacts.restore_build = Some(s.list_build);
-    world.contacts.restore_skins = (!s.list_skin.is_empty()).then_some(s.list_skin);
+    world.contacts.restore_build = Some(s.list_build.clone());
+    world.contacts.restore_skins = (!s.list_skin.is_empty()).then(|| s.list_skin.clone());
     world.stats = s.stats;
     world.monitor_state = s.monitor;
     match (world.injector.as_mut(), s.injector) {
@@ -173,10 +194,19 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
         (None, _) => {}
     }
     if let Some(par) = world.parallel.as_mut() {
-        // A decomposed DEM (the solver decomposes before it reads): every
-        // rank read the whole scene and keeps its own; the scene's counters
-        // stay with rank 0.
-        par.keep_owned(&mut world.particles, &mut world.contacts);
+        // A decomposed DEM (decomposed before it reads): every rank read the
+        // whole scene and keeps its own, as the run that wrote it had them
+        // when it had as many ranks, else by its own split; the scene's
+        // counters stay with rank 0.
+        let n = world.particles.len();
+        match s.decomposed {
+            Some(d) if d.ranks == par.comm.size() && d.rank_of.len() == n && d.order_of.len() == n => {
+                let skins = if s.list_skin.len() == n { s.list_skin.clone() } else { vec![world.settings.skin; n] };
+                let build = (s.list_build.len() == n).then_some((&s.list_build[..], &skins[..], d.halo));
+                par.keep_as_written(&mut world.particles, &mut world.contacts, &d.rank_of, &d.order_of, build, &d.rank_history);
+            }
+            _ => par.keep_owned(&mut world.particles, &mut world.contacts),
+        }
         world.contacts.keep_order = true;
         if !par.comm.is_master() {
             world.stats.injected = 0;

@@ -225,8 +225,39 @@ fn unpack_history(w: &[f64]) -> (ContactKey, History) {
     ((bits(w[0]), bits(w[1])), History { xi: get3(&w[2..]), damping: w[5], sub, lasting: w[11] != 0.0 })
 }
 
-/// The whole scene gathered on rank 0: particles and histories by key.
-pub type Gathered = (Particles, Vec<(u64, u64, History)>);
+/// The whole scene gathered on rank 0 ([`Decomposed::gather`]).
+#[derive(Debug, Default)]
+pub struct Gathered {
+    /// Every rank's particles, in id order.
+    pub particles: Particles,
+    /// Their histories, by key, each from the rank owning its first partner.
+    pub history: Vec<(u64, u64, History)>,
+    /// Ranks of the run.
+    pub ranks: usize,
+    /// Each particle's rank.
+    pub rank_of: Vec<u32>,
+    /// Its place among that rank's particles.
+    pub order_of: Vec<u32>,
+    /// Every rank's lists were built for its particles as they are (else
+    /// `build` and `skins` are empty).
+    pub built: bool,
+    /// Each particle's position and skin at its lists' build.
+    pub build: Vec<Vec3>,
+    /// (As `build`.)
+    pub skins: Vec<f64>,
+    /// The halo of that build [m].
+    pub halo: f64,
+    /// Each rank's own copy of a pair whose first partner another rank owns.
+    pub rank_history: Vec<(u32, u64, u64, History)>,
+}
+
+/// The lists' build a restart on as many ranks makes again.
+#[derive(Debug)]
+struct Restore {
+    build: Vec<Vec3>,
+    skins: Vec<f64>,
+    halo: f64,
+}
 
 /// A message that does not parse: a fault of this code, never of the input.
 fn garbled(what: &str, from: usize) -> DemError {
@@ -255,6 +286,10 @@ pub struct Decomposed {
     pub forward_words: u64,
     /// Forward updates so far.
     pub forwards: u64,
+    /// The halo of the last redistribution [m].
+    pub halo: f64,
+    /// A restart's build to make again ([`Self::keep_as_written`]).
+    restore: Option<Restore>,
 }
 
 impl Decomposed {
@@ -274,6 +309,8 @@ impl Decomposed {
             redistributions: 0,
             forward_words: 0,
             forwards: 0,
+            halo: 0.0,
+            restore: None,
         })
     }
 
@@ -407,6 +444,7 @@ impl Decomposed {
         let mut reach = [r_local, s_local];
         self.comm.max(&mut reach);
         let halo = 2.0 * reach[0] + reach[1];
+        self.halo = halo;
 
         // Ghosts: every owned particle within the halo of another box.
         for s in self.send.iter_mut() {
@@ -515,18 +553,30 @@ impl Decomposed {
     /// The whole scene on rank 0 (None on the others): every rank's owned
     /// particles, in id order, and the histories of their contacts, each
     /// from the rank that owns its first partner (`active`: this rank's
-    /// histories by key).
-    pub fn gather(&self, p: &Particles, active: &HashMap<ContactKey, History>) -> Result<Option<Gathered>> {
+    /// histories by key); with what a restart on as many ranks needs to
+    /// continue to the last bit (each particle's rank and place there, the
+    /// lists' build positions and skins, each rank's own copy of the pairs
+    /// it shares with another).
+    pub fn gather(&self, p: &Particles, list: &NeighbourList, active: &HashMap<ContactKey, History>) -> Result<Option<Gathered>> {
         let size = self.comm.size();
         let owned_ids: std::collections::HashSet<u64> = p.id[..self.owned].iter().copied().collect();
-        let mut msg = vec![self.owned as f64];
+        let built = list.valid && list.build_positions().len() == p.len();
+        let mut msg = vec![self.owned as f64, built as u8 as f64, self.halo];
         for i in 0..self.owned {
             pack_particle(p, i, &mut msg);
+            msg.push(i as f64);
+            let (x, s) = if built { (list.build_positions()[i], list.build_skins()[i]) } else { (Vec3::zeros(), 0.0) };
+            push3(&mut msg, &x);
+            msg.push(s);
         }
         let mine: Vec<(&ContactKey, &History)> = active.iter().filter(|(k, _)| owned_ids.contains(&k.0)).collect();
-        msg.push(mine.len() as f64);
-        for (k, h) in mine {
-            pack_history(k, h, &mut msg);
+        let copies: Vec<(&ContactKey, &History)> =
+            active.iter().filter(|(k, _)| !owned_ids.contains(&k.0) && k.1 & WALL == 0 && owned_ids.contains(&k.1)).collect();
+        for set in [mine, copies] {
+            msg.push(set.len() as f64);
+            for (k, h) in set {
+                pack_history(k, h, &mut msg);
+            }
         }
         let mut send: Vec<Vec<f64>> = vec![Vec::new(); size];
         send[0] = msg;
@@ -534,34 +584,152 @@ impl Decomposed {
         if !self.comm.is_master() {
             return Ok(None);
         }
-        let mut all = Particles::default();
-        let mut hist = Vec::new();
+        let mut g = Gathered { ranks: size, built: true, ..Default::default() };
+        const EXTRA: usize = 5;
         for (from, w) in got.iter().enumerate() {
-            let n = w.first().copied().ok_or_else(|| garbled("gather", from))? as usize;
-            let mut at = 1;
-            if at + n * MIGRANT_WORDS + 1 > w.len() {
+            if w.len() < 3 {
+                return Err(garbled("gather", from));
+            }
+            let n = w[0] as usize;
+            g.built &= w[1] != 0.0;
+            g.halo = g.halo.max(w[2]);
+            let mut at = 3;
+            if at + n * (MIGRANT_WORDS + EXTRA) + 1 > w.len() {
                 return Err(garbled("gather", from));
             }
             for _ in 0..n {
-                unpack_particle(&w[at..at + MIGRANT_WORDS], &mut all);
+                unpack_particle(&w[at..at + MIGRANT_WORDS], &mut g.particles);
                 at += MIGRANT_WORDS;
+                g.rank_of.push(from as u32);
+                g.order_of.push(w[at] as u32);
+                g.build.push(get3(&w[at + 1..]));
+                g.skins.push(w[at + 4]);
+                at += EXTRA;
             }
-            let k = w[at] as usize;
-            at += 1;
-            if at + k * HISTORY_WORDS != w.len() {
+            for copies in [false, true] {
+                let k = *w.get(at).ok_or_else(|| garbled("gather", from))? as usize;
+                at += 1;
+                if at + k * HISTORY_WORDS > w.len() {
+                    return Err(garbled("gather", from));
+                }
+                for _ in 0..k {
+                    let (key, h) = unpack_history(&w[at..at + HISTORY_WORDS]);
+                    if copies {
+                        g.rank_history.push((from as u32, key.0, key.1, h));
+                    } else {
+                        g.history.push((key.0, key.1, h));
+                    }
+                    at += HISTORY_WORDS;
+                }
+            }
+            if at != w.len() {
                 return Err(garbled("gather", from));
             }
-            for _ in 0..k {
-                let (key, h) = unpack_history(&w[at..at + HISTORY_WORDS]);
-                hist.push((key.0, key.1, h));
-                at += HISTORY_WORDS;
+        }
+        let mut order: Vec<u32> = (0..g.particles.len() as u32).collect();
+        order.sort_by_key(|&i| g.particles.id[i as usize]);
+        g.particles.permute(&order);
+        let by = |v: &Vec<u32>| order.iter().map(|&i| v[i as usize]).collect::<Vec<u32>>();
+        g.rank_of = by(&g.rank_of);
+        g.order_of = by(&g.order_of);
+        g.build = order.iter().map(|&i| g.build[i as usize]).collect();
+        g.skins = order.iter().map(|&i| g.skins[i as usize]).collect();
+        if !g.built {
+            g.build.clear();
+            g.skins.clear();
+        }
+        g.history.sort_by_key(|h| (h.0, h.1));
+        g.rank_history.sort_by_key(|h| (h.0, h.1, h.2));
+        Ok(Some(g))
+    }
+
+    /// Take this rank's part of a scene a run on as many ranks wrote
+    /// (`rank_of`, `order_of` per particle of `p`, which holds them all):
+    /// its particles in their order there, and, when `build` (their lists'
+    /// build positions and skins, and the halo) is given, the ghosts and
+    /// lists of that build, made at the next force evaluation. The
+    /// histories (`list.pending`, every rank's) take this rank's own copies
+    /// from `rank_history`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn keep_as_written(
+        &mut self,
+        p: &mut Particles,
+        list: &mut NeighbourList,
+        rank_of: &[u32],
+        order_of: &[u32],
+        build: Option<(&[Vec3], &[f64], f64)>,
+        rank_history: &[(u32, u64, u64, History)],
+    ) {
+        let me = self.comm.rank() as u32;
+        let mut mine: Vec<u32> = (0..p.len() as u32).filter(|&i| rank_of[i as usize] == me).collect();
+        mine.sort_by_key(|&i| order_of[i as usize]);
+        self.restore = build.map(|(x, s, halo)| Restore {
+            build: mine.iter().map(|&i| x[i as usize]).collect(),
+            skins: mine.iter().map(|&i| s[i as usize]).collect(),
+            halo,
+        });
+        p.permute(&mine);
+        for &(r, a, b, h) in rank_history {
+            if r == me {
+                list.pending.insert((a, b), h);
             }
         }
-        let mut order: Vec<u32> = (0..all.len() as u32).collect();
-        order.sort_by_key(|&i| all.id[i as usize]);
-        all.permute(&order);
-        hist.sort_by_key(|h| (h.0, h.1));
-        Ok(Some((all, hist)))
+        list.valid = false;
+        list.restore_build = None;
+        list.restore_skins = None;
+        self.owned = p.len();
+        self.send.iter_mut().for_each(Vec::clear);
+        self.recv.iter_mut().for_each(|r| *r = (0, 0));
+    }
+
+    /// After [`Self::keep_as_written`] with a build: the ghosts of that
+    /// build (chosen from the build positions with its halo, in the order
+    /// it had them), with the owners' state of now. Returns the build
+    /// positions and skins of every particle, for the lists' restore.
+    pub fn restore_ghosts(&mut self, p: &mut Particles, per: &Periodicity) -> Result<Option<(Vec<Vec3>, Vec<f64>)>> {
+        let Some(r) = self.restore.take() else { return Ok(None) };
+        let (me, size) = (self.comm.rank(), self.comm.size());
+        if r.build.len() != self.owned {
+            return Err(DemError::State("decomposed restart: the build positions do not match the particles (internal error)".into()));
+        }
+        p.truncate(self.owned);
+        for s in self.send.iter_mut() {
+            s.clear();
+        }
+        let mut out: Vec<Vec<f64>> = vec![Vec::new(); size];
+        for i in 0..p.len() {
+            for q in (0..size).filter(|&q| q != me) {
+                if self.split.dist2(&r.build[i], q, per) < r.halo * r.halo {
+                    self.send[q].push(i as u32);
+                    let o = &mut out[q];
+                    o.push(word(p.id[i]));
+                    push3(o, &p.pos[i]);
+                    push3(o, &p.vel[i]);
+                    push3(o, &p.omega[i]);
+                    o.extend_from_slice(&[p.radius[i], p.mass[i], word(p.cell[i] as u64), p.damping[i], r.skins[i]]);
+                    push3(o, &r.build[i]);
+                }
+            }
+        }
+        let got = self.comm.exchange(&out)?;
+        let (mut build, mut skins) = (r.build, r.skins);
+        const W: usize = GHOST_WORDS + 3;
+        for (from, w) in got.iter().enumerate() {
+            if w.len() % W != 0 {
+                return Err(garbled("restart ghost", from));
+            }
+            self.recv[from] = (p.len(), w.len() / W);
+            for g in w.chunks_exact(W) {
+                p.push(bits(g[0]), get3(&g[1..]), get3(&g[4..]), g[10], g[11], bits(g[12]) as usize);
+                let i = p.len() - 1;
+                p.omega[i] = get3(&g[7..]);
+                p.damping[i] = g[13];
+                skins.push(g[14]);
+                build.push(get3(&g[15..]));
+            }
+        }
+        self.halo = r.halo;
+        Ok(Some((build, skins)))
     }
 }
 
