@@ -288,6 +288,9 @@ pub struct OutputProps {
     /// Name of the OpenFOAM Lagrangian cloud the particles are written as
     /// (`<time>/lagrangian/<name>/`, see [`crate::cloud`]); `None` when off.
     pub cloud: Option<String>,
+    /// Write LIGGGHTS `dump custom` files of the particles this often [s]
+    /// (`postProcessing/dem/dump/dump<step>.liggghts`, io::dump); `None`: off.
+    pub dump_interval: Option<f64>,
 }
 
 
@@ -295,11 +298,12 @@ impl OutputProps {
     /// The cloud name used when `cloudName` is not given.
     pub const DEFAULT_CLOUD_NAME: &'static str = "demCloud";
 
-    /// `output { vtk on; cloud on; cloudName demCloud; }`; every entry is
-    /// optional and both outputs are on by default.
+    /// `output { vtk on; cloud on; cloudName demCloud; dumpInterval 1e-3; }`;
+    /// every entry is optional; VTK and the cloud are on by default, the
+    /// LIGGGHTS dump off.
     fn from_raw(o: Option<raw::Output>, top: &Dict) -> Result<OutputProps> {
         let Some(o) = o else {
-            return Ok(OutputProps { vtk: true, cloud: Some(Self::DEFAULT_CLOUD_NAME.into()) });
+            return Ok(OutputProps { vtk: true, cloud: Some(Self::DEFAULT_CLOUD_NAME.into()), dump_interval: None });
         };
         let name = o.cloud_name.unwrap_or_else(|| Self::DEFAULT_CLOUD_NAME.into());
         if let Err(why) = crate::io::cloud::check_name(&name) {
@@ -312,7 +316,11 @@ impl OutputProps {
                 Self::DEFAULT_CLOUD_NAME
             )));
         }
-        Ok(OutputProps { vtk: o.vtk.unwrap_or(true), cloud: o.cloud.unwrap_or(true).then_some(name) })
+        Ok(OutputProps {
+            vtk: o.vtk.unwrap_or(true),
+            cloud: o.cloud.unwrap_or(true).then_some(name),
+            dump_interval: o.dump_interval.map(raw::Ranged::get),
+        })
     }
 }
 

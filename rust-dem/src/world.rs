@@ -132,6 +132,11 @@ pub struct World {
     last_overlap_ratio: f64,
     /// The measured kernel of the self-induced velocity correction, when on.
     wake_kernel: Option<Arc<self_induced::Kernel>>,
+    /// The DEM sub-step of the last CFD step [s] (0 before the first).
+    last_h: f64,
+    /// When the LIGGGHTS dumps are due (output/dumpInterval), from the
+    /// first step of this run on.
+    dumps: Option<crate::io::dump::DumpSchedule>,
     pools: Pools,
 }
 
@@ -230,6 +235,8 @@ impl World {
             warnings: Warnings::default(),
             last_overlap_ratio: 1.0,
             wake_kernel,
+            last_h: 0.0,
+            dumps: None,
             pools: Pools::new(threads)?,
             settings,
         })
@@ -476,10 +483,37 @@ impl World {
         };
         // The whole step runs inside the world's pool: its parallel loops
         // then need no hop between threads.
+        if let (Some(interval), None) = (self.settings.output.dump_interval, self.dumps) {
+            self.dumps = Some(crate::io::dump::DumpSchedule::new(interval, self.time));
+        }
         let pool = self.pools.for_scene(self.particles.len());
         let result = pool.install(|| self.step(&geo, dt));
         self.geometry = Some(geo);
-        result
+        result?;
+        let due = self.dumps.as_mut().is_some_and(|d| d.due(self.time, 1e-6 * dt));
+        if due { self.dump() } else { Ok(()) }
+    }
+
+    /// Write the particles as a LIGGGHTS `dump custom` file now
+    /// (`postProcessing/dem/dump/dump<step>.liggghts`, io::dump); in a
+    /// decomposed run rank 0 writes the whole scene (every rank calls it).
+    pub fn dump(&self) -> Result<()> {
+        let Some(geo) = self.geometry.as_ref() else {
+            return Err(DemError::State("dump called before the mesh was set".into()));
+        };
+        let h = if self.last_h > 0.0 { self.last_h } else { self.dem_dt };
+        let step = (self.time / h).round().max(0.0) as u64;
+        let path = crate::io::dump::dir_of(&self.case_dir).join(format!("dump{step}.liggghts"));
+        match &self.parallel {
+            None => crate::io::dump::write_dump(&self.particles, &geo.per, step, &path),
+            Some(par) => {
+                let active = Default::default();
+                match par.gather(&self.particles, &self.contacts, &active)? {
+                    Some(g) => crate::io::dump::write_dump(&g.particles, &geo.per, step, &path),
+                    None => Ok(()),
+                }
+            }
+        }
     }
 
     /// One CFD step: the stages in order.
@@ -498,6 +532,7 @@ impl World {
         }
         let n_sub = ratio.ceil().max(1.0) as usize;
         let h = dt / n_sub as f64;
+        self.last_h = h;
         self.coupling.sums.reset(geo.mesh.n_cells());
         self.stats.max_overlap_ratio = 0.0;
         self.stats.substeps = n_sub;

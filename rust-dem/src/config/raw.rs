@@ -385,6 +385,7 @@ pub struct Output {
     pub vtk: Option<bool>,
     pub cloud: Option<bool>,
     pub cloud_name: Option<String>,
+    pub dump_interval: Option<Ranged<Positive>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -3,6 +3,7 @@
 //! ParaView reads ([`cloud`]).
 
 pub mod cloud;
+pub mod dump;
 pub mod state;
 
 pub use state::{Figures, TimeSeries, read_state, write_state, write_vtk};
