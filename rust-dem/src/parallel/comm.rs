@@ -156,6 +156,11 @@ impl Comm {
         self.rank == 0
     }
 
+    /// True when `b` holds on every rank.
+    pub fn all(&self, b: bool) -> bool {
+        !self.any(!b)
+    }
+
     /// True when `b` holds on any rank.
     pub fn any(&self, b: bool) -> bool {
         let mut v = [b as u8 as f64];

@@ -254,6 +254,8 @@ pub struct Gathered {
 /// The lists' build a restart on as many ranks makes again.
 #[derive(Debug)]
 struct Restore {
+    /// The particles it is for, in their order.
+    ids: Vec<u64>,
     build: Vec<Vec3>,
     skins: Vec<f64>,
     halo: f64,
@@ -664,6 +666,7 @@ impl Decomposed {
         let mut mine: Vec<u32> = (0..p.len() as u32).filter(|&i| rank_of[i as usize] == me).collect();
         mine.sort_by_key(|&i| order_of[i as usize]);
         self.restore = build.map(|(x, s, halo)| Restore {
+            ids: mine.iter().map(|&i| p.id[i as usize]).collect(),
             build: mine.iter().map(|&i| x[i as usize]).collect(),
             skins: mine.iter().map(|&i| s[i as usize]).collect(),
             halo,
@@ -685,12 +688,16 @@ impl Decomposed {
     /// After [`Self::keep_as_written`] with a build: the ghosts of that
     /// build (chosen from the build positions with its halo, in the order
     /// it had them), with the owners' state of now. Returns the build
-    /// positions and skins of every particle, for the lists' restore.
+    /// positions and skins of every particle, for the lists' restore; None
+    /// when there is none to make, or when particles were added or removed
+    /// since the state was read on any rank (the run that wrote it rebuilt
+    /// its lists then too, from its particles as they were).
     pub fn restore_ghosts(&mut self, p: &mut Particles, per: &Periodicity) -> Result<Option<(Vec<Vec3>, Vec<f64>)>> {
         let Some(r) = self.restore.take() else { return Ok(None) };
         let (me, size) = (self.comm.rank(), self.comm.size());
-        if r.build.len() != self.owned {
-            return Err(DemError::State("decomposed restart: the build positions do not match the particles (internal error)".into()));
+        let same = r.ids.len() == self.owned && p.id[..self.owned] == r.ids[..];
+        if !self.comm.all(same) {
+            return Ok(None);
         }
         p.truncate(self.owned);
         for s in self.send.iter_mut() {
