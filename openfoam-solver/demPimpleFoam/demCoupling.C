@@ -549,6 +549,25 @@ void Foam::demCoupling::fetchExchange(const alphaUpdate update)
 }
 
 
+void Foam::demCoupling::worldExchange
+(
+    scalarField& alpha,
+    scalarField& Ksl,
+    vectorField& Us,
+    vectorField& fExplicit
+) const
+{
+    fpeGuard guard;
+    RdemExchange ex;
+    ex.voidfraction = alpha.data();
+    ex.ksl = Ksl.data();
+    ex.us = reinterpret_cast<double*>(Us.data());
+    ex.f_explicit = reinterpret_cast<double*>(fExplicit.data());
+    ex.n_cells = alpha.size();
+    check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+}
+
+
 void Foam::demCoupling::fetchExchangeInto
 (
     const alphaUpdate update,
@@ -561,15 +580,11 @@ void Foam::demCoupling::fetchExchangeInto
     scalarField alphaDem(mesh_.nCells());
     if (!parallel_)
     {
-        fpeGuard guard;
-        RdemExchange ex;
-        ex.voidfraction = alphaDem.data();
-        ex.ksl = KslField.primitiveFieldRef().data();
-        ex.us = reinterpret_cast<double*>(UsField.primitiveFieldRef().data());
-        ex.f_explicit =
-            reinterpret_cast<double*>(fExplicitField.primitiveFieldRef().data());
-        ex.n_cells = mesh_.nCells();
-        check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+        worldExchange
+        (
+            alphaDem, KslField.primitiveFieldRef(), UsField.primitiveFieldRef(),
+            fExplicitField.primitiveFieldRef()
+        );
     }
     else if (decomposedDem_)
     {
@@ -578,16 +593,7 @@ void Foam::demCoupling::fetchExchangeInto
         const label n = globalCells_;
         scalarField alphaG(n), KslG(n);
         vectorField UsG(n), fExplicitG(n);
-        {
-            fpeGuard guard;
-            RdemExchange ex;
-            ex.voidfraction = alphaG.data();
-            ex.ksl = KslG.data();
-            ex.us = reinterpret_cast<double*>(UsG.data());
-            ex.f_explicit = reinterpret_cast<double*>(fExplicitG.data());
-            ex.n_cells = n;
-            check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
-        }
+        worldExchange(alphaG, KslG, UsG, fExplicitG);
         const labelList& mine = procCells_[Pstream::myProcNo()];
         alphaDem = scalarField(alphaG, mine);
         KslField.primitiveFieldRef() = scalarField(KslG, mine);
@@ -603,14 +609,7 @@ void Foam::demCoupling::fetchExchangeInto
         vectorField UsG(n), fExplicitG(n);
         if (Pstream::master())
         {
-            fpeGuard guard;
-            RdemExchange ex;
-            ex.voidfraction = alphaG.data();
-            ex.ksl = KslG.data();
-            ex.us = reinterpret_cast<double*>(UsG.data());
-            ex.f_explicit = reinterpret_cast<double*>(fExplicitG.data());
-            ex.n_cells = n;
-            check(lib_.world_exchange(world_, &ex), "rdem_world_exchange");
+            worldExchange(alphaG, KslG, UsG, fExplicitG);
         }
         if (!Pstream::master())
         {

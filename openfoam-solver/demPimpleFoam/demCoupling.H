@@ -199,6 +199,15 @@ class demCoupling
         //- Copy the DEM's coupling fields into voidfraction, Ksl, Us, fExplicit
         void fetchExchange(alphaUpdate update);
 
+        //- The DEM's coupling fields of its mesh into these (as many cells)
+        void worldExchange
+        (
+            scalarField& alpha,
+            scalarField& Ksl,
+            vectorField& Us,
+            vectorField& fExplicit
+        ) const;
+
         //- The same into the given fields (the void fraction filtered
         //  from voidfraction's current value)
         void fetchExchangeInto

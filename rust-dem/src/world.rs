@@ -865,12 +865,8 @@ impl World {
         }
         let mut par = crate::parallel::Decomposed::new(comm, split)?;
         par.keep_owned(&mut self.particles, &mut self.contacts);
-        self.contacts.keep_order = true;
         if !par.comm.is_master() {
-            self.stats.injected = 0;
-            self.stats.removed = 0;
-            self.stats.lost = 0;
-            self.stats.damping_limited = 0;
+            self.stats.clear_scene_counters();
         }
         self.parallel = Some(par);
         Ok(())

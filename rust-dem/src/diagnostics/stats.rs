@@ -28,3 +28,15 @@ pub struct Stats {
     #[serde(default)]
     pub damping_limited: u64,
 }
+
+impl Stats {
+    /// Zero the counters of the scene (injected, removed, lost, damping
+    /// limited): on the ranks of a decomposed DEM but the first, so that
+    /// their sums over the ranks are the scene's.
+    pub fn clear_scene_counters(&mut self) {
+        self.injected = 0;
+        self.removed = 0;
+        self.lost = 0;
+        self.damping_limited = 0;
+    }
+}

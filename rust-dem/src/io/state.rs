@@ -207,12 +207,8 @@ pub fn read_state(world: &mut World, dir: &Path) -> Result<()> {
             }
             _ => par.keep_owned(&mut world.particles, &mut world.contacts),
         }
-        world.contacts.keep_order = true;
         if !par.comm.is_master() {
-            world.stats.injected = 0;
-            world.stats.removed = 0;
-            world.stats.lost = 0;
-            world.stats.damping_limited = 0;
+            world.stats.clear_scene_counters();
         }
     }
     world.refresh_void_fraction();

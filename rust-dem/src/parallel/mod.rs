@@ -211,6 +211,24 @@ fn unpack_particle(w: &[f64], p: &mut Particles) {
     p.disp[i] = get3(&w[20..]);
 }
 
+/// A ghost: what a contact with particle `i` reads, and its skin `skin`.
+fn pack_ghost(p: &Particles, i: usize, skin: f64, out: &mut Vec<f64>) {
+    out.push(word(p.id[i]));
+    push3(out, &p.pos[i]);
+    push3(out, &p.vel[i]);
+    push3(out, &p.omega[i]);
+    out.extend_from_slice(&[p.radius[i], p.mass[i], word(p.cell[i] as u64), p.damping[i], skin]);
+}
+
+/// Append the ghost [`pack_ghost`] wrote in `g` to `p`; returns its skin.
+fn unpack_ghost(g: &[f64], p: &mut Particles) -> f64 {
+    p.push(bits(g[0]), get3(&g[1..]), get3(&g[4..]), g[10], g[11], bits(g[12]) as usize);
+    let i = p.len() - 1;
+    p.omega[i] = get3(&g[7..]);
+    p.damping[i] = g[13];
+    g[14]
+}
+
 fn pack_history(key: &ContactKey, h: &History, out: &mut Vec<f64>) {
     out.push(word(key.0));
     out.push(word(key.1));
@@ -328,6 +346,7 @@ impl Decomposed {
         self.recv.iter_mut().for_each(|r| *r = (0, 0));
         list.restore_build = None;
         list.restore_skins = None;
+        list.keep_order = true;
     }
 
     /// True when this rank needs the lists rebuilt: they are invalid, or an
@@ -457,13 +476,7 @@ impl Decomposed {
             for r in (0..size).filter(|&r| r != me) {
                 if self.split.dist2(&p.pos[i], r, per) < halo * halo {
                     self.send[r].push(i as u32);
-                    let o = &mut out[r];
-                    o.push(word(p.id[i]));
-                    push3(o, &p.pos[i]);
-                    push3(o, &p.vel[i]);
-                    push3(o, &p.omega[i]);
-                    o.extend_from_slice(&[p.radius[i], p.mass[i], word(p.cell[i] as u64), p.damping[i]]);
-                    o.push(skins.as_ref().map_or(skin, |s| s[i]));
+                    pack_ghost(p, i, skins.as_ref().map_or(skin, |s| s[i]), &mut out[r]);
                 }
             }
         }
@@ -474,12 +487,9 @@ impl Decomposed {
             }
             self.recv[from] = (p.len(), w.len() / GHOST_WORDS);
             for g in w.chunks_exact(GHOST_WORDS) {
-                p.push(bits(g[0]), get3(&g[1..]), get3(&g[4..]), g[10], g[11], bits(g[12]) as usize);
-                let i = p.len() - 1;
-                p.omega[i] = get3(&g[7..]);
-                p.damping[i] = g[13];
-                if let Some(s) = skins.as_mut() {
-                    s.push(g[14]);
+                let s = unpack_ghost(g, p);
+                if let Some(skins) = skins.as_mut() {
+                    skins.push(s);
                 }
             }
         }
@@ -680,6 +690,7 @@ impl Decomposed {
         list.valid = false;
         list.restore_build = None;
         list.restore_skins = None;
+        list.keep_order = true;
         self.owned = p.len();
         self.send.iter_mut().for_each(Vec::clear);
         self.recv.iter_mut().for_each(|r| *r = (0, 0));
@@ -709,11 +720,7 @@ impl Decomposed {
                 if self.split.dist2(&r.build[i], q, per) < r.halo * r.halo {
                     self.send[q].push(i as u32);
                     let o = &mut out[q];
-                    o.push(word(p.id[i]));
-                    push3(o, &p.pos[i]);
-                    push3(o, &p.vel[i]);
-                    push3(o, &p.omega[i]);
-                    o.extend_from_slice(&[p.radius[i], p.mass[i], word(p.cell[i] as u64), p.damping[i], r.skins[i]]);
+                    pack_ghost(p, i, r.skins[i], o);
                     push3(o, &r.build[i]);
                 }
             }
@@ -727,12 +734,8 @@ impl Decomposed {
             }
             self.recv[from] = (p.len(), w.len() / W);
             for g in w.chunks_exact(W) {
-                p.push(bits(g[0]), get3(&g[1..]), get3(&g[4..]), g[10], g[11], bits(g[12]) as usize);
-                let i = p.len() - 1;
-                p.omega[i] = get3(&g[7..]);
-                p.damping[i] = g[13];
-                skins.push(g[14]);
-                build.push(get3(&g[15..]));
+                skins.push(unpack_ghost(g, p));
+                build.push(get3(&g[GHOST_WORDS..]));
             }
         }
         self.halo = r.halo;
